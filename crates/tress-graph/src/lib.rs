@@ -1,0 +1,1 @@
+//! tress-graph (being written).

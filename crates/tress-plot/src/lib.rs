@@ -1,0 +1,1 @@
+//! tress-plot (being written).

@@ -1,0 +1,1 @@
+//! Dual scattering (being written).

@@ -1,0 +1,1 @@
+//! Energy integral and normalization (being written).

@@ -1,0 +1,1 @@
+//! The physical reference model (being written).
