@@ -1,1 +1,19 @@
-//! tress-hair (being written).
+//! Hair strand geometry for tress: strand sets, the procedural groomer, `.hair` files.
+//!
+//! - [`StrandSet`]: polylines in structure-of-arrays form (points, radii, optional colors,
+//!   offsets, root UVs); strand ids are indices.
+//! - [`generate`]: the seeded, deterministic groomer (a hair ball or a head-like scalp) over
+//!   [`GroomParams`], returning the strands and the [`Ellipsoid`] they grow on.
+//! - [`hairfile`]: Cem Yuksel's `.hair` format, read (refusing lying files before allocating)
+//!   and written atomically, plus the summary `tress hair info` prints.
+//!
+//! Scene units are centimetres-ish, y up; the head faces +z.
+
+mod groom;
+pub mod hairfile;
+mod rng;
+mod strands;
+
+pub use groom::{generate, Ellipsoid, Groom, GroomParams, HairShape, Style, BALL_RADIUS};
+pub use hairfile::HairFileError;
+pub use strands::{root_uv_about_origin, StrandSet};
