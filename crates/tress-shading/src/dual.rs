@@ -14,6 +14,7 @@ use crate::afc::{
 };
 use crate::energy::{normalization_scale, AzimuthalIntegrals, LobeShapes, Normalization};
 use crate::frame::PairAngles;
+use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
 use crate::{check_finite, check_finite_rgb, ParamError, Rgb};
 use glam::Vec3;
 use serde::{Deserialize, Serialize, Serializer};
@@ -321,6 +322,7 @@ const CACHE_CAPACITY: usize = 4096;
 #[derive(Debug, Default)]
 pub struct TableCache {
     map: RwLock<HashMap<ShapeKey, Arc<LobeTables>>>,
+    physical: RwLock<HashMap<[u32; 7], Arc<PhysicalTables>>>,
 }
 
 impl TableCache {
@@ -340,6 +342,32 @@ impl TableCache {
         }
         let tables = Arc::new(LobeTables::build(p));
         let mut map = self.map.write().unwrap_or_else(|e| e.into_inner());
+        if map.len() >= CACHE_CAPACITY {
+            map.clear();
+        }
+        Arc::clone(map.entry(key).or_insert(tables))
+    }
+
+    /// The physical dual-scattering tables of `p`, built on first use.
+    pub fn get_physical(&self, p: &PhysicalParams) -> Arc<PhysicalTables> {
+        let key = [
+            p.sigma_a.x,
+            p.sigma_a.y,
+            p.sigma_a.z,
+            p.eta,
+            p.beta_m,
+            p.beta_n,
+            p.alpha_deg,
+        ]
+        .map(|v| (v + 0.0).to_bits());
+        {
+            let map = self.physical.read().unwrap_or_else(|e| e.into_inner());
+            if let Some(t) = map.get(&key) {
+                return Arc::clone(t);
+            }
+        }
+        let tables = Arc::new(PhysicalTables::build(p));
+        let mut map = self.physical.write().unwrap_or_else(|e| e.into_inner());
         if map.len() >= CACHE_CAPACITY {
             map.clear();
         }
@@ -465,6 +493,17 @@ struct Adjust {
     back_width: f32,
 }
 
+impl Adjust {
+    fn of(m: &MultipleParams) -> Self {
+        Adjust {
+            forward: m.forward_color * m.forward_intensity,
+            back: m.back_color * m.back_intensity,
+            back_shift: m.back_shift_deg.to_radians(),
+            back_width: m.back_width_deg.to_radians(),
+        }
+    }
+}
+
 /// One shading point's prepared dual scattering of an AFC material.
 #[derive(Clone, Debug)]
 pub struct DualAfc {
@@ -516,12 +555,7 @@ impl DualAfc {
             shift: sh.shift.map(|v| v as f32),
             var: sh.width.map(|v| (v * v) as f32),
             tables,
-            adjust: Adjust {
-                forward: multiple.forward_color * multiple.forward_intensity,
-                back: multiple.back_color * multiple.back_intensity,
-                back_shift: multiple.back_shift_deg.to_radians(),
-                back_width: multiple.back_width_deg.to_radians(),
-            },
+            adjust: Adjust::of(multiple),
             d_f: multiple.d_f,
             d_b: multiple.d_b,
             normalization: multiple.normalization,
@@ -545,109 +579,32 @@ impl DualAfc {
         let t = &self.tables;
         let l = t.longitudinal_at(theta_i);
         let az = &t.azimuthal;
-        // Per-lobe unit-weight integrals [back, forward]: R, TT, TRT, glint.
+        // Per-lobe integrals [back, forward]: R, TT, TRT, glint.
         let lobe_l = [l[0], l[1], l[2], l[2]];
         let lobe_az = [az.r, az.tt, az.r, az.glint];
-        let lobe_shift = [self.shift[0], self.shift[1], self.shift[2], self.shift[2]];
-        let lobe_var = [self.var[0], self.var[1], self.var[2], self.var[2]];
-        let (mut eb, mut ef) = (Vec3::ZERO, Vec3::ZERO);
-        let (mut sb, mut sf) = (Vec3::ZERO, Vec3::ZERO);
-        let (mut vb, mut vf) = (Vec3::ZERO, Vec3::ZERO);
-        for k in 0..4 {
-            let b = self.w[k] * (lobe_l[k] * lobe_az[k][0]);
-            let f = self.w[k] * (lobe_l[k] * lobe_az[k][1]);
-            eb += b;
-            ef += f;
-            sb += b * lobe_shift[k];
-            sf += f * lobe_shift[k];
-            vb += b * lobe_var[k];
-            vf += f * lobe_var[k];
-        }
-        let scale = normalization_scale(eb + ef, self.normalization);
-        let safe = |v: Rgb, e: Rgb| map3(v, e, |v, e| if e.abs() > 1e-30 { v / e } else { 0.0 });
-        DualTerms {
-            scale,
-            a_f: ef * scale,
-            a_b: eb * scale,
-            alpha_f: safe(sf, ef),
-            alpha_b: safe(sb, eb),
-            beta_f2: safe(vf, ef),
-            beta_b2: safe(vb, eb),
-            big_a_b: Vec3::ZERO,
-            delta_b: Vec3::ZERO,
-            sigma_b: Vec3::ZERO,
-        }
+        let back = [0, 1, 2, 3].map(|k| self.w[k] * (lobe_l[k] * lobe_az[k][0]));
+        let fwd = [0, 1, 2, 3].map(|k| self.w[k] * (lobe_l[k] * lobe_az[k][1]));
+        let shift = [self.shift[0], self.shift[1], self.shift[2], self.shift[2]];
+        let var = [self.var[0], self.var[1], self.var[2], self.var[2]];
+        combine_lobes(&back, &fwd, &shift, &var, self.normalization)
     }
 
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
     pub fn terms(&self, theta_i: f32) -> DualTerms {
-        let mut t = self.attenuations(theta_i);
-        let mut out = [[0.0f32; 3]; 3];
-        for c in 0..3 {
-            let (a, d, s) = back_scatter_terms(
-                t.a_f[c],
-                t.a_b[c],
-                t.alpha_f[c],
-                t.alpha_b[c],
-                t.beta_f2[c],
-                t.beta_b2[c],
-                self.d_b,
-            );
-            out[0][c] = a;
-            out[1][c] = d;
-            out[2][c] = s;
-        }
-        t.big_a_b = Vec3::from_array(out[0]);
-        t.delta_b = Vec3::from_array(out[1]);
-        t.sigma_b = Vec3::from_array(out[2]);
-        t
+        with_back_terms(self.attenuations(theta_i), self.d_b)
     }
 
     /// Global terms from `n` whole or fractional hairs in front (production approximation):
     /// `T_f = d_f ā_f(θ_i)^n`, `σ_f² = n β̄_f²(θ_i)` for n ≥ 1; for 0 < n < 1 both blend
     /// linearly from "no hair" (T_f = δ = 1) so that T_f and δ are continuous and T_f − δ ≥ 0.
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
-        // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
-        if n.is_nan() || n <= 0.0 {
-            return ForwardScatter::none();
-        }
-        let n = n.min(1e6);
-        let t = self.attenuations(theta_i);
-        let af = t.a_f.max(Vec3::ZERO);
-        let sigma_f2 = t.beta_f2.max(Vec3::ZERO) * n;
-        if n < 1.0 {
-            ForwardScatter {
-                t_f: Vec3::splat(1.0 - n) + af * (self.d_f * n),
-                sigma_f2,
-                delta: 1.0 - n,
-            }
-        } else {
-            ForwardScatter {
-                t_f: Vec3::new(af.x.powf(n), af.y.powf(n), af.z.powf(n)) * self.d_f,
-                sigma_f2,
-                delta: 0.0,
-            }
-        }
+        hair_count(n, self.d_f, || self.attenuations(theta_i))
     }
 
     /// Global terms accumulated over the individual hairs crossed toward the light, given the
     /// inclination of the light direction at each: `T_f = d_f Π ā_f(θ_k)`, `σ_f² = Σ β̄_f²(θ_k)`.
     pub fn forward_accumulate(&self, thetas: &[f32]) -> ForwardScatter {
-        if thetas.is_empty() {
-            return ForwardScatter::none();
-        }
-        let mut t_f = Vec3::splat(self.d_f);
-        let mut sigma_f2 = Vec3::ZERO;
-        for &th in thetas {
-            let t = self.attenuations(th);
-            t_f *= t.a_f.max(Vec3::ZERO);
-            sigma_f2 += t.beta_f2.max(Vec3::ZERO);
-        }
-        ForwardScatter {
-            t_f,
-            sigma_f2,
-            delta: 0.0,
-        }
+        accumulate(thetas, self.d_f, |th| self.attenuations(th))
     }
 
     /// P of one light: single scattering × δ plus back and forward scattering (model.md §4).
@@ -667,69 +624,209 @@ impl DualAfc {
         adjust: Option<&Adjust>,
     ) -> DualSample {
         let a = PairAngles::of(wo, wi);
+        let g = Globals::of(fs);
         let mut out = DualSample::default();
+        if g.has_direct {
+            out.single = self
+                .single
+                .eval_angles(&a, self.single.glint_angle(strand))
+                .scaled(Vec3::splat(g.delta));
+        }
+        if g.has_direct || g.has_scatter {
+            let t = self.terms(a.theta_i);
+            let n_g = &self.tables.n_g;
+            let (back, forward) = assemble(&a, &t, &g, adjust, self.d_f, self.d_b, |sf2| {
+                let th = a.theta_h;
+                let m = |lobe: usize| {
+                    map3(Vec3::splat(self.var[lobe]), sf2, |v, s| {
+                        gauss_height(th - self.shift[lobe], v + s)
+                    })
+                };
+                // Σ_X w_X M_X^G N_X^G, the glint with TRT's longitudinal shape.
+                self.w[0] * m(0) * n_g[0]
+                    + self.w[1] * m(1) * n_g[1]
+                    + (self.w[2] * n_g[0] + self.w[3] * n_g[2]) * m(2)
+            });
+            out.back = back;
+            out.forward = forward;
+        }
+        out
+    }
+}
+
+/// ā_f, ā_b (normalized), mean shifts and variances from per-lobe backward and forward
+/// integrals (weights included): each lobe counts by its share of the integral per channel.
+fn combine_lobes(
+    back: &[Rgb],
+    fwd: &[Rgb],
+    shift: &[f32],
+    var: &[f32],
+    mode: Normalization,
+) -> DualTerms {
+    let (mut eb, mut ef) = (Vec3::ZERO, Vec3::ZERO);
+    let (mut sb, mut sf) = (Vec3::ZERO, Vec3::ZERO);
+    let (mut vb, mut vf) = (Vec3::ZERO, Vec3::ZERO);
+    for k in 0..back.len() {
+        eb += back[k];
+        ef += fwd[k];
+        sb += back[k] * shift[k];
+        sf += fwd[k] * shift[k];
+        vb += back[k] * var[k];
+        vf += fwd[k] * var[k];
+    }
+    let scale = normalization_scale(eb + ef, mode);
+    let safe = |v: Rgb, e: Rgb| map3(v, e, |v, e| if e.abs() > 1e-30 { v / e } else { 0.0 });
+    DualTerms {
+        scale,
+        a_f: ef * scale,
+        a_b: eb * scale,
+        alpha_f: safe(sf, ef),
+        alpha_b: safe(sb, eb),
+        beta_f2: safe(vf, ef),
+        beta_b2: safe(vb, eb),
+        big_a_b: Vec3::ZERO,
+        delta_b: Vec3::ZERO,
+        sigma_b: Vec3::ZERO,
+    }
+}
+
+/// `t` with A_b, Δ_b, σ_b filled in per channel.
+fn with_back_terms(mut t: DualTerms, d_b: f32) -> DualTerms {
+    let per_channel = |c: usize| {
+        back_scatter_terms(
+            t.a_f[c],
+            t.a_b[c],
+            t.alpha_f[c],
+            t.alpha_b[c],
+            t.beta_f2[c],
+            t.beta_b2[c],
+            d_b,
+        )
+    };
+    let [r, g, b] = [0, 1, 2].map(per_channel);
+    t.big_a_b = Vec3::new(r.0, g.0, b.0);
+    t.delta_b = Vec3::new(r.1, g.1, b.1);
+    t.sigma_b = Vec3::new(r.2, g.2, b.2);
+    t
+}
+
+fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> DualTerms) -> ForwardScatter {
+    // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
+    if n.is_nan() || n <= 0.0 {
+        return ForwardScatter::none();
+    }
+    let n = n.min(1e6);
+    let t = terms();
+    let af = t.a_f.max(Vec3::ZERO);
+    let sigma_f2 = t.beta_f2.max(Vec3::ZERO) * n;
+    if n < 1.0 {
+        ForwardScatter {
+            t_f: Vec3::splat(1.0 - n) + af * (d_f * n),
+            sigma_f2,
+            delta: 1.0 - n,
+        }
+    } else {
+        ForwardScatter {
+            t_f: Vec3::new(af.x.powf(n), af.y.powf(n), af.z.powf(n)) * d_f,
+            sigma_f2,
+            delta: 0.0,
+        }
+    }
+}
+
+fn accumulate(thetas: &[f32], d_f: f32, terms: impl Fn(f32) -> DualTerms) -> ForwardScatter {
+    if thetas.is_empty() {
+        return ForwardScatter::none();
+    }
+    let mut t_f = Vec3::splat(d_f);
+    let mut sigma_f2 = Vec3::ZERO;
+    for &th in thetas {
+        let t = terms(th);
+        t_f *= t.a_f.max(Vec3::ZERO);
+        sigma_f2 += t.beta_f2.max(Vec3::ZERO);
+    }
+    ForwardScatter {
+        t_f,
+        sigma_f2,
+        delta: 0.0,
+    }
+}
+
+/// The global terms of one light, sanitized.
+struct Globals {
+    delta: f32,
+    /// T_f − δ (≥ 0).
+    through: Rgb,
+    sigma_f2: Rgb,
+    has_direct: bool,
+    has_scatter: bool,
+}
+
+impl Globals {
+    fn of(fs: &ForwardScatter) -> Self {
         let delta = if fs.delta.is_nan() {
             0.0
         } else {
             fs.delta.clamp(0.0, 1.0)
         };
         let through = (fs.t_f - Vec3::splat(delta)).max(Vec3::ZERO);
-        let has_direct = delta > 0.0;
-        let has_scatter = through.max_element() > 0.0;
-        if has_direct {
-            out.single = self
-                .single
-                .eval_angles(&a, self.single.glint_angle(strand))
-                .scaled(Vec3::splat(delta));
+        Globals {
+            delta,
+            through,
+            sigma_f2: fs.sigma_f2.max(Vec3::ZERO),
+            has_direct: delta > 0.0,
+            has_scatter: through.max_element() > 0.0,
         }
-        if !(has_direct || has_scatter) {
-            return out;
-        }
-        let cos_d = a.theta_d.cos();
-        // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
-        let k = a.theta_i.cos() / (cos_d * cos_d).max(1e-12);
-        let t = self.terms(a.theta_i);
-        let (back_shift, back_width) = match adjust {
-            Some(adj) => (adj.back_shift, adj.back_width),
-            None => (0.0, 0.0),
-        };
-        let back_w = |v: Rgb| match adjust {
-            Some(adj) => adj.back * v,
-            None => v,
-        };
-        // x = θ_h − Δ_b − α_Back per channel.
-        let x = Vec3::splat(a.theta_h) - t.delta_b - Vec3::splat(back_shift);
-        let var_b = t.sigma_b * t.sigma_b;
-        if has_direct {
-            let g = map3(x, var_b, |x, v| gauss_area(x, widen(v, back_width)));
-            // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
-            out.back += back_w(t.big_a_b * g * (2.0 / PI)) * (delta * self.d_b * k);
-        }
-        if has_scatter {
-            let sf2 = fs.sigma_f2;
-            let g = map3(x, var_b + sf2, |x, v| gauss_area(x, widen(v, back_width)));
-            // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
-            out.back += back_w(t.big_a_b * g * 2.0) * through * (self.d_f * self.d_b * k);
-            let n_g = &self.tables.n_g;
-            let th = a.theta_h;
-            let m = |lobe: usize| {
-                map3(Vec3::splat(self.var[lobe]), sf2, |v, s| {
-                    gauss_height(th - self.shift[lobe], v + s)
-                })
-            };
-            let (m_r, m_tt, m_trt) = (m(0), m(1), m(2));
-            let lobes = self.w[0] * m_r * n_g[0]
-                + self.w[1] * m_tt * n_g[1]
-                + (self.w[2] * n_g[0] + self.w[3] * n_g[2]) * m_trt;
-            let fwd = lobes * t.scale;
-            let fwd = match adjust {
-                Some(adj) => adj.forward * fwd,
-                None => fwd,
-            };
-            out.forward = fwd * through * (self.d_f * k);
-        }
-        out
     }
+}
+
+/// The back and forward scattering parts of P (model.md §4) given the dual terms at θ_i and
+/// `lobes(σ_f²) = Σ_X w_X M_X^G N_X^G` (before normalization and the forward adjustment).
+#[inline]
+fn assemble(
+    a: &PairAngles,
+    t: &DualTerms,
+    g: &Globals,
+    adjust: Option<&Adjust>,
+    d_f: f32,
+    d_b: f32,
+    lobes: impl Fn(Rgb) -> Rgb,
+) -> (Rgb, Rgb) {
+    let cos_d = a.theta_d.cos();
+    // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
+    let k = a.theta_i.cos() / (cos_d * cos_d).max(1e-12);
+    let (back_shift, back_width) = match adjust {
+        Some(adj) => (adj.back_shift, adj.back_width),
+        None => (0.0, 0.0),
+    };
+    let back_w = |v: Rgb| match adjust {
+        Some(adj) => adj.back * v,
+        None => v,
+    };
+    // x = θ_h − Δ_b − α_Back per channel.
+    let x = Vec3::splat(a.theta_h) - t.delta_b - Vec3::splat(back_shift);
+    let var_b = t.sigma_b * t.sigma_b;
+    let mut back = Vec3::ZERO;
+    let mut forward = Vec3::ZERO;
+    if g.has_direct {
+        let gb = map3(x, var_b, |x, v| gauss_area(x, widen(v, back_width)));
+        // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
+        back += back_w(t.big_a_b * gb * (2.0 / PI)) * (g.delta * d_b * k);
+    }
+    if g.has_scatter {
+        let gb = map3(x, var_b + g.sigma_f2, |x, v| {
+            gauss_area(x, widen(v, back_width))
+        });
+        // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
+        back += back_w(t.big_a_b * gb * 2.0) * g.through * (d_f * d_b * k);
+        let fwd = lobes(g.sigma_f2) * t.scale;
+        let fwd = match adjust {
+            Some(adj) => adj.forward * fwd,
+            None => fwd,
+        };
+        forward = fwd * g.through * (d_f * k);
+    }
+    (back, forward)
 }
 
 #[cfg(test)]
@@ -759,4 +856,277 @@ mod tests {
     }
 
     use crate::frame::DirAngles;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dual scattering of the physical model.
+
+/// Number of offsets h across the fiber the physical tables average over (two 16-point
+/// Gauss–Legendre panels on [−1, 1]).
+const PHYSICAL_H_PANELS: usize = 2;
+/// Gauss–Legendre panels of the θ_i lines (over [−π/2, π/2]).
+const PHYSICAL_THETA_PANELS: usize = 12;
+/// Gauss–Legendre panels of the φ lines (over [−π, π]).
+const PHYSICAL_PHI_PANELS: usize = 8;
+
+/// One table row of the physical dual scattering: per lobe (R, TT, TRT, residual) the
+/// h-averaged backward and forward integrals and the lobe's mean θ_h and θ_h variance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicalRow {
+    /// ∫ P_p dω_i over |φ| < π/2, averaged over h, per lobe.
+    pub back: [Rgb; 4],
+    /// ∫ P_p dω_i over |φ| > π/2, averaged over h, per lobe.
+    pub forward: [Rgb; 4],
+    /// Mean θ_h of each lobe (radians).
+    pub shift: [f32; 4],
+    /// Variance of θ_h of each lobe (radians²).
+    pub var: [f32; 4],
+    /// `w_p N^G_p` of each lobe for the forward-scattering term: the forward integral over
+    /// π L(θ) of a unit-height Gaussian of the lobe's θ_h moments, as for an AFC lobe.
+    pub scatter: [Rgb; 4],
+}
+
+/// Physical dual-scattering tables over θ (the inclination of the fixed direction, which
+/// [`PhysicalDual`] reads at the light's θ_i as [`DualAfc`] does).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhysicalTables {
+    /// [`TABLE_SIZE`] rows at equally spaced θ from −π/2 to π/2.
+    pub rows: Vec<PhysicalRow>,
+}
+
+fn dir_f32(theta: f64, phi: f64) -> Vec3 {
+    Vec3::new(
+        theta.sin() as f32,
+        (theta.cos() * phi.cos()) as f32,
+        (theta.cos() * phi.sin()) as f32,
+    )
+}
+
+impl PhysicalTables {
+    /// Builds the tables of `p` by deterministic quadrature of [`PhysicalHair::eval`].
+    ///
+    /// Each lobe is separable, `P_p = M_p(θ_i, θ_o) A_p(θ_o, h) N_p(φ; θ_o, h)`: one θ_i line
+    /// gives each M_p's integral, its peak and its θ_h moments; for every h, one φ line through
+    /// each lobe's peak gives A_p ∫N_p, forward and backward.
+    pub fn build(p: &PhysicalParams) -> Self {
+        use std::f64::consts::{FRAC_PI_2 as H, PI as P};
+        let theta_nodes = crate::energy::gauss_legendre_rule(-H, H, PHYSICAL_THETA_PANELS);
+        let phi_nodes = crate::energy::gauss_legendre_rule(-P, P, PHYSICAL_PHI_PANELS);
+        let h_nodes = crate::energy::gauss_legendre_rule(-1.0, 1.0, PHYSICAL_H_PANELS);
+        let hairs: Vec<(PhysicalHair, f64)> = h_nodes
+            .iter()
+            .map(|&(h, w)| (PhysicalHair::new(p, h as f32), w))
+            .collect();
+        let center = PhysicalHair::new(p, 0.0);
+        let step = P / (TABLE_SIZE - 1) as f64;
+        let rows = (0..TABLE_SIZE)
+            .map(|k| {
+                // Directions exactly along the fiber carry no energy; stay just inside.
+                let theta_o = (-H + step * k as f64).clamp(-H + 1e-3, H - 1e-3);
+                let wo = dir_f32(theta_o, 0.0);
+                // θ_i line at h = 0, summing a few azimuths so no lobe is at a zero of N_p.
+                let mut line = vec![[0f64; 4]; theta_nodes.len()];
+                for (slot, &(ti, _)) in line.iter_mut().zip(&theta_nodes) {
+                    for phi in [0.0, 0.5 * P, -0.5 * P, P] {
+                        let s = center.eval(wo, dir_f32(ti, phi));
+                        for (l, v) in slot.iter_mut().zip(s.lobes) {
+                            *l += f64::from(v.x + v.y + v.z);
+                        }
+                    }
+                }
+                let mut row = PhysicalRow {
+                    back: [Vec3::ZERO; 4],
+                    forward: [Vec3::ZERO; 4],
+                    shift: [0.0; 4],
+                    var: [0.0; 4],
+                    scatter: [Vec3::ZERO; 4],
+                };
+                for lobe in 0..4 {
+                    let (mut m0, mut m1, mut m2) = (0f64, 0f64, 0f64);
+                    let mut peak = (0usize, 0f64);
+                    for (j, (&(ti, w), s)) in theta_nodes.iter().zip(&line).enumerate() {
+                        let v = s[lobe];
+                        let wt = w * v * ti.cos();
+                        let th = 0.5 * (ti + theta_o);
+                        m0 += wt;
+                        m1 += wt * th;
+                        m2 += wt * th * th;
+                        if v > peak.1 {
+                            peak = (j, v);
+                        }
+                    }
+                    if m0 <= 0.0 || peak.1 <= 0.0 {
+                        continue;
+                    }
+                    let mean = m1 / m0;
+                    row.shift[lobe] = mean as f32;
+                    row.var[lobe] = (m2 / m0 - mean * mean).max(0.0) as f32;
+                    // ∫ M_p cos θ_i dθ_i / M_p(θ_peak), the same for every channel and h.
+                    let ratio = m0 / peak.1;
+                    let ti0 = theta_nodes[peak.0].0;
+                    let (mut back, mut fwd) = ([0f64; 3], [0f64; 3]);
+                    for (hair, wh) in &hairs {
+                        for &(phi, wp) in &phi_nodes {
+                            let v = hair.eval(wo, dir_f32(ti0, phi)).lobes[lobe];
+                            let acc = if phi.abs() < 0.5 * P {
+                                &mut back
+                            } else {
+                                &mut fwd
+                            };
+                            for c in 0..3 {
+                                acc[c] += wh * wp * f64::from(v[c]);
+                            }
+                        }
+                    }
+                    // Average over h uniform on [−1, 1]: ∫ dh / 2.
+                    let k = (0.5 * ratio) as f32;
+                    row.back[lobe] = Vec3::new(back[0] as f32, back[1] as f32, back[2] as f32) * k;
+                    row.forward[lobe] = Vec3::new(fwd[0] as f32, fwd[1] as f32, fwd[2] as f32) * k;
+                    let width = (m2 / m0 - mean * mean)
+                        .max(0.0)
+                        .sqrt()
+                        .max(f64::from(crate::afc::MIN_WIDTH_DEG).to_radians());
+                    let l = crate::energy::longitudinal_integral(mean, width, theta_o);
+                    if l > 0.0 {
+                        row.scatter[lobe] = row.forward[lobe] / (PI * l as f32);
+                    }
+                }
+                row
+            })
+            .collect();
+        PhysicalTables { rows }
+    }
+
+    /// The row at `theta` (radians), linearly interpolated.
+    pub fn row_at(&self, theta: f32) -> PhysicalRow {
+        let x = ((theta + FRAC_PI_2) * ((TABLE_SIZE - 1) as f32 / PI))
+            .clamp(0.0, (TABLE_SIZE - 1) as f32);
+        let i = (x as usize).min(TABLE_SIZE - 2);
+        let t = x - i as f32;
+        let (a, b) = (&self.rows[i], &self.rows[i + 1]);
+        let l = |x: Rgb, y: Rgb| x + (y - x) * t;
+        let s = |x: f32, y: f32| x + (y - x) * t;
+        PhysicalRow {
+            back: [0, 1, 2, 3].map(|k| l(a.back[k], b.back[k])),
+            forward: [0, 1, 2, 3].map(|k| l(a.forward[k], b.forward[k])),
+            shift: [0, 1, 2, 3].map(|k| s(a.shift[k], b.shift[k])),
+            var: [0, 1, 2, 3].map(|k| s(a.var[k], b.var[k])),
+            scatter: [0, 1, 2, 3].map(|k| l(a.scatter[k], b.scatter[k])),
+        }
+    }
+}
+
+/// Dual scattering of the physical model (averaged over h), with the same artist controls as
+/// [`DualAfc`], so the AFC and physical multiple scattering of a hair can be compared.
+#[derive(Clone, Debug)]
+pub struct PhysicalDual {
+    params: PhysicalParams,
+    tables: Arc<PhysicalTables>,
+    adjust: Adjust,
+    d_f: f32,
+    d_b: f32,
+    normalization: Normalization,
+}
+
+/// Physical dual scattering of one light: the physical lobes (already × δ), back and forward
+/// scattering, all projected scattering P.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PhysicalDualSample {
+    /// The physical lobes R, TT, TRT, residual × δ.
+    pub single: PhysicalSample,
+    /// Back scattering.
+    pub back: Rgb,
+    /// Forward scattering.
+    pub forward: Rgb,
+}
+
+impl PhysicalDualSample {
+    /// The total P: physical lobes, then back, then forward.
+    #[inline]
+    pub fn total(&self) -> Rgb {
+        self.single.total() + self.back + self.forward
+    }
+}
+
+impl PhysicalDual {
+    /// Builds the tables of `p` (about 0.1 s; see [`PhysicalDual::with_cache`]).
+    pub fn new(p: &PhysicalParams, multiple: &MultipleParams) -> Self {
+        Self::from_tables(p, multiple, Arc::new(PhysicalTables::build(p)))
+    }
+
+    /// As [`PhysicalDual::new`], with the tables shared through `cache`.
+    pub fn with_cache(p: &PhysicalParams, multiple: &MultipleParams, cache: &TableCache) -> Self {
+        Self::from_tables(p, multiple, cache.get_physical(p))
+    }
+
+    fn from_tables(
+        p: &PhysicalParams,
+        multiple: &MultipleParams,
+        tables: Arc<PhysicalTables>,
+    ) -> Self {
+        PhysicalDual {
+            params: *p,
+            tables,
+            adjust: Adjust::of(multiple),
+            d_f: multiple.d_f,
+            d_b: multiple.d_b,
+            normalization: multiple.normalization,
+        }
+    }
+
+    /// The tables in use.
+    pub fn tables(&self) -> &PhysicalTables {
+        &self.tables
+    }
+
+    fn attenuations(&self, theta_i: f32) -> DualTerms {
+        let r = self.tables.row_at(theta_i);
+        combine_lobes(&r.back, &r.forward, &r.shift, &r.var, self.normalization)
+    }
+
+    /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
+    pub fn terms(&self, theta_i: f32) -> DualTerms {
+        with_back_terms(self.attenuations(theta_i), self.d_b)
+    }
+
+    /// As [`DualAfc::forward_from_hair_count`].
+    pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
+        hair_count(n, self.d_f, || self.attenuations(theta_i))
+    }
+
+    /// As [`DualAfc::forward_accumulate`].
+    pub fn forward_accumulate(&self, thetas: &[f32]) -> ForwardScatter {
+        accumulate(thetas, self.d_f, |th| self.attenuations(th))
+    }
+
+    /// P of one light at offset `h`: physical lobes × δ plus back and forward scattering.
+    pub fn eval(&self, wo: Vec3, wi: Vec3, h: f32, fs: &ForwardScatter) -> PhysicalDualSample {
+        let a = PairAngles::of(wo, wi);
+        let g = Globals::of(fs);
+        let mut out = PhysicalDualSample::default();
+        if g.has_direct {
+            let s = PhysicalHair::new(&self.params, h).eval(wo, wi);
+            out.single = PhysicalSample {
+                lobes: s.lobes.map(|l| l * g.delta),
+            };
+        }
+        if g.has_direct || g.has_scatter {
+            let t = self.terms(a.theta_i);
+            let r = self.tables.row_at(a.theta_i);
+            let (back, forward) =
+                assemble(&a, &t, &g, Some(&self.adjust), self.d_f, self.d_b, |sf2| {
+                    let mut sum = Vec3::ZERO;
+                    for p in 0..4 {
+                        let m = map3(Vec3::splat(r.var[p]), sf2, |v, s| {
+                            gauss_height(a.theta_h - r.shift[p], v + s)
+                        });
+                        sum += r.scatter[p] * m;
+                    }
+                    sum
+                });
+            out.back = back;
+            out.forward = forward;
+        }
+        out
+    }
 }

@@ -222,7 +222,7 @@ pub fn erf(x: f64) -> f64 {
 /// 16-point Gauss–Legendre nodes and weights on [−1, 1].
 fn gl16() -> &'static [(f64, f64); 16] {
     static NODES: OnceLock<[(f64, f64); 16]> = OnceLock::new();
-    NODES.get_or_init(|| gauss_legendre_nodes::<16>())
+    NODES.get_or_init(gauss_legendre_nodes::<16>)
 }
 
 fn gauss_legendre_nodes<const N: usize>() -> [(f64, f64); N] {
@@ -263,6 +263,20 @@ pub fn gauss_legendre(a: f64, b: f64, panels: usize, f: impl Fn(f64) -> f64) -> 
         }
     }
     0.5 * h * sum
+}
+
+/// The nodes and weights of [`gauss_legendre`] on [a, b] (for integrands evaluated in bulk).
+pub fn gauss_legendre_rule(a: f64, b: f64, panels: usize) -> Vec<(f64, f64)> {
+    let nodes = gl16();
+    let h = (b - a) / panels as f64;
+    let mut out = Vec::with_capacity(16 * panels);
+    for k in 0..panels {
+        let mid = a + h * (k as f64 + 0.5);
+        for &(x, w) in nodes {
+            out.push((mid + 0.5 * h * x, 0.5 * h * w));
+        }
+    }
+    out
 }
 
 #[cfg(test)]

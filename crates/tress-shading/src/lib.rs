@@ -17,6 +17,7 @@ pub mod dual;
 pub mod energy;
 pub mod frame;
 pub mod hash;
+pub mod material;
 pub mod physical;
 
 /// A linear RGB triple (one value per color channel), used for colors and per-channel results.

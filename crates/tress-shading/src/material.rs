@@ -1,0 +1,201 @@
+//! The one entry point the renderer, the plots and the editor use to shade a point: a
+//! [`Material`] (AFC or physical, each with optional multiple scattering) prepared into a
+//! [`Shader`] that reports the artist's parts (R, TT, TRT, glint, back, forward) of P.
+
+use crate::afc::{AfcParams, PreparedAfc};
+use crate::dual::{AfcMaterial, DualAfc, ForwardScatter, MultipleParams, PhysicalDual, TableCache};
+use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
+use crate::{ParamError, Rgb};
+use glam::Vec3;
+
+/// A complete shading description of one point of hair.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Material {
+    /// The artist friendly controls, with optional dual scattering.
+    Afc(AfcMaterial),
+    /// The physical reference model, with optional dual scattering computed from it.
+    Physical {
+        /// Fiber parameters.
+        params: PhysicalParams,
+        /// Multiple-scattering controls (its `lobes` and `linked` are not used).
+        multiple: Option<MultipleParams>,
+    },
+}
+
+impl Default for Material {
+    /// The default AFC material, single scattering only.
+    fn default() -> Self {
+        Material::Afc(AfcMaterial::default())
+    }
+}
+
+impl Material {
+    /// Validates every parameter, naming the offending field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match self {
+            Material::Afc(m) => m.validate(),
+            Material::Physical { params, multiple } => {
+                params.validate()?;
+                if let Some(m) = multiple {
+                    m.validate()?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Whether the material has multiple scattering.
+    pub fn has_multiple(&self) -> bool {
+        match self {
+            Material::Afc(m) => m.multiple.is_some(),
+            Material::Physical { multiple, .. } => multiple.is_some(),
+        }
+    }
+
+    /// An AFC material with single scattering only.
+    pub fn afc(single: AfcParams) -> Self {
+        Material::Afc(AfcMaterial {
+            single,
+            multiple: None,
+        })
+    }
+}
+
+/// The parts of P at one shading point for one light; they add up to [`ShadeSample::total`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShadeSample {
+    /// Primary highlight R (physical: lobe p = 0).
+    pub r: Rgb,
+    /// Transmission TT (physical: p = 1).
+    pub tt: Rgb,
+    /// Secondary highlight TRT minus glints (physical: p = 2 plus the residual p ≥ 3).
+    pub trt: Rgb,
+    /// Glints (physical: 0).
+    pub glint: Rgb,
+    /// Back scattering of the multiple-scattering part.
+    pub back: Rgb,
+    /// Forward scattering of the multiple-scattering part.
+    pub forward: Rgb,
+}
+
+impl ShadeSample {
+    /// The total P, in the order R, TT, TRT, glint, back, forward.
+    #[inline]
+    pub fn total(&self) -> Rgb {
+        self.r + self.tt + self.trt + self.glint + self.back + self.forward
+    }
+
+    fn from_physical(s: &PhysicalSample) -> Self {
+        ShadeSample {
+            r: s.lobes[0],
+            tt: s.lobes[1],
+            trt: s.lobes[2] + s.lobes[3],
+            ..Default::default()
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+enum Kind {
+    Afc(PreparedAfc),
+    AfcDual(Box<DualAfc>),
+    Physical(PhysicalParams),
+    PhysicalDual(Box<PhysicalDual>),
+}
+
+/// A material prepared for one shading point.
+#[derive(Clone, Debug)]
+pub struct Shader {
+    kind: Kind,
+}
+
+impl Shader {
+    /// Prepares `m`; multiple-scattering tables come from (and are added to) `cache`, so this
+    /// is cheap for any color once a lobe shape has been seen.
+    pub fn new(m: &Material, cache: &TableCache) -> Self {
+        let kind = match m {
+            Material::Afc(a) => match &a.multiple {
+                None => Kind::Afc(PreparedAfc::new(&a.single)),
+                Some(mp) => Kind::AfcDual(Box::new(DualAfc::new(&a.single, mp, cache))),
+            },
+            Material::Physical { params, multiple } => match multiple {
+                None => Kind::Physical(*params),
+                Some(mp) => {
+                    Kind::PhysicalDual(Box::new(PhysicalDual::with_cache(params, mp, cache)))
+                }
+            },
+        };
+        Shader { kind }
+    }
+
+    /// Whether this shader computes multiple scattering (and so reads [`ForwardScatter`]).
+    pub fn has_multiple(&self) -> bool {
+        matches!(self.kind, Kind::AfcDual(_) | Kind::PhysicalDual(_))
+    }
+
+    /// The global terms for `n` (possibly fractional) hairs between the point and a light whose
+    /// direction has inclination `theta_i`; "no hair" without multiple scattering.
+    pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
+        match &self.kind {
+            Kind::AfcDual(d) => d.forward_from_hair_count(theta_i, n),
+            Kind::PhysicalDual(d) => d.forward_from_hair_count(theta_i, n),
+            _ => ForwardScatter::none(),
+        }
+    }
+
+    /// The global terms accumulated over individual hairs crossed, given the light direction's
+    /// inclination at each; "no hair" without multiple scattering.
+    pub fn forward_accumulate(&self, thetas: &[f32]) -> ForwardScatter {
+        match &self.kind {
+            Kind::AfcDual(d) => d.forward_accumulate(thetas),
+            Kind::PhysicalDual(d) => d.forward_accumulate(thetas),
+            _ => ForwardScatter::none(),
+        }
+    }
+
+    /// The parts of P for ω_o (toward the viewer) and ω_i (toward the light) in the fiber
+    /// frame. `strand` picks the AFC glint angle, `h` the physical offset across the fiber;
+    /// `fs` is ignored without multiple scattering.
+    #[inline]
+    pub fn eval(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        strand: u32,
+        h: f32,
+        fs: &ForwardScatter,
+    ) -> ShadeSample {
+        match &self.kind {
+            Kind::Afc(p) => {
+                let s = p.eval(wo, wi, strand);
+                ShadeSample {
+                    r: s.r,
+                    tt: s.tt,
+                    trt: s.trt,
+                    glint: s.glint,
+                    ..Default::default()
+                }
+            }
+            Kind::AfcDual(d) => {
+                let s = d.eval(wo, wi, strand, fs);
+                ShadeSample {
+                    r: s.single.r,
+                    tt: s.single.tt,
+                    trt: s.single.trt,
+                    glint: s.single.glint,
+                    back: s.back,
+                    forward: s.forward,
+                }
+            }
+            Kind::Physical(p) => ShadeSample::from_physical(&PhysicalHair::new(p, h).eval(wo, wi)),
+            Kind::PhysicalDual(d) => {
+                let s = d.eval(wo, wi, h, fs);
+                ShadeSample {
+                    back: s.back,
+                    forward: s.forward,
+                    ..ShadeSample::from_physical(&s.single)
+                }
+            }
+        }
+    }
+}
