@@ -7,7 +7,7 @@
 //!
 //! P is pbrt's `f · |ω_i.z|` (model.md §1). The pieces follow pbrt exactly where it matters for
 //! its float results: the 10-term power series of I0, the asymptote of log I0 for x > 12 (with its
-//! 1/(16x) correction), the log form of M_p when v ≤ 0.1, the scale tilt applied to θ_i through
+//! 1/(16x) correction), the log form of M_p when v ≤ 0.1, the scale tilt applied to θ_o through
 //! double-angle sines and cosines, the logistic trimmed to [−π, π], A_p from dielectric Fresnel,
 //! and one residual term for every order p ≥ 3. pbrt's own tests and numbers hold here (see the
 //! crate's `tests/physical.rs`).
@@ -603,7 +603,7 @@ impl PhysicalHair {
         let ap = self.ap(cos_o, &geo);
         let w = ap_pdf(&ap);
 
-        // Choose the lobe, reusing what is left of u[0].
+        // Choose the lobe by A_p.
         let mut u0 = u[0];
         let mut p = 0;
         while p < 3 {
@@ -614,23 +614,15 @@ impl PhysicalHair {
             p += 1;
         }
 
-        // θ_i from M_p around the mirror direction −θ_o.
+        // θ_i from M_p around the mirror direction of the tilted θ_o.
+        let (sin_op, cos_op) = self.tilted_o(p, sin_o, cos_o);
         let lobe = &self.lobes[p];
         let u2 = u[2].max(1e-5);
         let cos_t = 1.0 + lobe.v * (u2 + (1.0 - u2) * lobe.exp_m2_over_v).ln();
         let sin_t = safe_sqrt(1.0 - cos_t * cos_t);
         let cos_phi = (2.0 * PI * u[3]).cos();
-        let sin_i = -cos_t * sin_o + sin_t * cos_phi * cos_o;
+        let sin_i = (-cos_t * sin_op + sin_t * cos_phi * cos_op).clamp(-1.0, 1.0);
         let cos_i = safe_sqrt(1.0 - sin_i * sin_i);
-        // Undo the scale tilt (the opposite rotation of the one in eval).
-        let (s2, c2) = match p {
-            0 => (-self.sin2k_alpha[1], self.cos2k_alpha[1]),
-            1 => (self.sin2k_alpha[0], self.cos2k_alpha[0]),
-            2 => (self.sin2k_alpha[2], self.cos2k_alpha[2]),
-            _ => (0.0, 1.0),
-        };
-        let sin_ip = sin_i * c2 + cos_i * s2;
-        let cos_ip = cos_i * c2 - sin_i * s2;
 
         let dphi = if p < 3 {
             phi_big(p, self.gamma_o, geo.gamma_t) + self.sample_trimmed_logistic(u[1])
@@ -638,7 +630,7 @@ impl PhysicalHair {
             2.0 * PI * u[1]
         };
         let (sp, cp) = (phi_o + dphi).sin_cos();
-        let wi = Vec3::new(sin_ip, cos_ip * cp, cos_ip * sp);
+        let wi = Vec3::new(sin_i, cos_i * cp, cos_i * sp);
 
         let t = self.terms(wo, wi);
         let w = ap_pdf(&t.ap);
@@ -648,6 +640,19 @@ impl PhysicalHair {
         }
         let pv = t.ap[0] * t.mn[0] + t.ap[1] * t.mn[1] + t.ap[2] * t.mn[2] + t.ap[3] * t.mn[3];
         Some(PhysicalSampled { wi, p: pv, pdf })
+    }
+
+    /// θ_o rotated by lobe p's scale tilt (−2α, +α, +4α; none for the residual), as
+    /// (sin, |cos|).
+    #[inline(always)]
+    fn tilted_o(&self, p: usize, sin_o: f32, cos_o: f32) -> (f32, f32) {
+        let (s, c) = match p {
+            0 => (-self.sin2k_alpha[1], self.cos2k_alpha[1]),
+            1 => (self.sin2k_alpha[0], self.cos2k_alpha[0]),
+            2 => (self.sin2k_alpha[2], self.cos2k_alpha[2]),
+            _ => return (sin_o, cos_o),
+        };
+        (sin_o * c + cos_o * s, (cos_o * c - sin_o * s).abs())
     }
 
     /// Inverse CDF of the logistic trimmed to [−π, π].
@@ -719,27 +724,14 @@ impl PhysicalHair {
         let geo = self.outgoing(sin_o, cos_o);
         let ap = self.ap(cos_o, &geo);
 
-        let (s0, s1, s2) = (
-            self.sin2k_alpha[0],
-            self.sin2k_alpha[1],
-            self.sin2k_alpha[2],
-        );
-        let (c0, c1, c2) = (
-            self.cos2k_alpha[0],
-            self.cos2k_alpha[1],
-            self.cos2k_alpha[2],
-        );
-        // Scale tilt on θ_i: +2α for R, −α for TT, −4α for TRT (pbrt's double-angle terms).
-        let sin_i0 = sin_i * c1 + cos_i * s1;
-        let cos_i0 = (cos_i * c1 - sin_i * s1).abs();
-        let sin_i1 = sin_i * c0 - cos_i * s0;
-        let cos_i1 = (cos_i * c0 + sin_i * s0).abs();
-        let sin_i2 = sin_i * c2 - cos_i * s2;
-        let cos_i2 = (cos_i * c2 + sin_i * s2).abs();
+        // Scale tilt on θ_o: −2α for R, +α for TT, +4α for TRT (pbrt's double-angle terms).
+        let (sin_o0, cos_o0) = self.tilted_o(0, sin_o, cos_o);
+        let (sin_o1, cos_o1) = self.tilted_o(1, sin_o, cos_o);
+        let (sin_o2, cos_o2) = self.tilted_o(2, sin_o, cos_o);
 
-        let m0 = self.lobes[0].eval(cos_i0, cos_o, sin_i0, sin_o);
-        let m1 = self.lobes[1].eval(cos_i1, cos_o, sin_i1, sin_o);
-        let m2 = self.lobes[2].eval(cos_i2, cos_o, sin_i2, sin_o);
+        let m0 = self.lobes[0].eval(cos_i, cos_o0, sin_i, sin_o0);
+        let m1 = self.lobes[1].eval(cos_i, cos_o1, sin_i, sin_o1);
+        let m2 = self.lobes[2].eval(cos_i, cos_o2, sin_i, sin_o2);
         let m3 = self.lobes[3].eval(cos_i, cos_o, sin_i, sin_o);
 
         Terms {
