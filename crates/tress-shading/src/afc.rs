@@ -242,13 +242,15 @@ impl Default for Lobe {
     }
 }
 
-/// Default intensities, scaled so the default material carries a real fiber's energy
-/// (max-channel E between 0.5 and 1; unit-height lobes at intensity 1 carry E ≈ 4–10).
-pub const DEFAULT_R_INTENSITY: f32 = 0.2;
+/// Default intensities, scaled so the default material carries a real fiber's energy:
+/// max-channel E(θ) is 0.69–0.94 for |θ| ≤ 80° (measured, `tests/energy.rs`); it rises
+/// to 1.65 only at exactly grazing θ, where 1/cos² θ_d grows. Unit-height lobes at
+/// intensity 1 carry E ≈ 6.5–12 there.
+pub const DEFAULT_R_INTENSITY: f32 = 0.14;
 /// Default TT intensity (see [`DEFAULT_R_INTENSITY`]).
-pub const DEFAULT_TT_INTENSITY: f32 = 0.4;
+pub const DEFAULT_TT_INTENSITY: f32 = 0.28;
 /// Default TRT intensity (see [`DEFAULT_R_INTENSITY`]).
-pub const DEFAULT_TRT_INTENSITY: f32 = 0.1;
+pub const DEFAULT_TRT_INTENSITY: f32 = 0.07;
 
 impl Lobe {
     /// The default TRT−glints lobe (Marschner's relations: α = −3α_R/2, β = 2β_R).

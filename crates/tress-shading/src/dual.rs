@@ -240,8 +240,53 @@ impl Default for ForwardScatter {
     }
 }
 
-/// Number of entries of a table over the incident inclination θ ∈ [−π/2, π/2].
-pub const TABLE_SIZE: usize = 129;
+/// Intervals of a table in each grazing band 80° < |θ| ≤ 90° (0.25° apart: the energy of
+/// the 1/cos² θ_d lobes rises steeply there).
+const END_INTERVALS: usize = 40;
+/// Intervals of a table over |θ| ≤ 80° (1.43° apart).
+const MAIN_INTERVALS: usize = 112;
+/// Where the grazing bands start (radians).
+const MAIN_HALF: f32 = 80.0 * PI / 180.0;
+
+/// Number of entries of a table over the incident inclination θ ∈ [−π/2, π/2]: 1.43° apart for
+/// |θ| ≤ 80°, 0.25° apart beyond.
+pub const TABLE_SIZE: usize = 2 * END_INTERVALS + MAIN_INTERVALS + 1;
+
+/// The inclination (radians) of table entry `k` (< [`TABLE_SIZE`]).
+pub fn table_theta(k: usize) -> f64 {
+    let half = f64::from(MAIN_HALF);
+    let h_end = (std::f64::consts::FRAC_PI_2 - half) / END_INTERVALS as f64;
+    let h_main = 2.0 * half / MAIN_INTERVALS as f64;
+    if k <= END_INTERVALS {
+        -std::f64::consts::FRAC_PI_2 + h_end * k as f64
+    } else if k <= END_INTERVALS + MAIN_INTERVALS {
+        -half + h_main * (k - END_INTERVALS) as f64
+    } else {
+        half + h_end * (k - END_INTERVALS - MAIN_INTERVALS) as f64
+    }
+}
+
+/// The interval and the interpolation weight of `theta` in a table (clamped to ±π/2; NaN reads
+/// the first entry rather than garbage).
+#[inline]
+fn table_lookup(theta: f32) -> (usize, f32) {
+    const H_END: f32 = (FRAC_PI_2 - MAIN_HALF) / END_INTERVALS as f32;
+    const H_MAIN: f32 = 2.0 * MAIN_HALF / MAIN_INTERVALS as f32;
+    let (x, base, n) = if theta < -MAIN_HALF {
+        ((theta + FRAC_PI_2) / H_END, 0, END_INTERVALS)
+    } else if theta <= MAIN_HALF {
+        ((theta + MAIN_HALF) / H_MAIN, END_INTERVALS, MAIN_INTERVALS)
+    } else {
+        (
+            (theta - MAIN_HALF) / H_END,
+            END_INTERVALS + MAIN_INTERVALS,
+            END_INTERVALS,
+        )
+    };
+    let x = x.clamp(0.0, n as f32);
+    let i = (x as usize).min(n - 1);
+    (base + i, x - i as f32)
+}
 
 /// The precomputed integrals of one lobe shape (no colors, no intensities).
 #[derive(Clone, Debug, PartialEq)]
@@ -252,7 +297,7 @@ pub struct LobeTables {
     pub azimuthal: AzimuthalIntegrals,
     /// `N^G_X = (2/π) ∫_{π/2}^{π} N'_X` of R (= TRT), TT and the glint (per unit I_G).
     pub n_g: [f32; 3],
-    /// `L_X(θ)` of R, TT, TRT at [`TABLE_SIZE`] equally spaced θ from −π/2 to π/2.
+    /// `L_X(θ)` of R, TT, TRT at the [`TABLE_SIZE`] inclinations [`table_theta`].
     pub longitudinal: Vec<[f32; 3]>,
 }
 
@@ -261,9 +306,8 @@ impl LobeTables {
     pub fn build(p: &AfcParams) -> Self {
         let shapes = LobeShapes::of(p);
         let azimuthal = shapes.azimuthal();
-        let step = std::f64::consts::PI / (TABLE_SIZE - 1) as f64;
         let longitudinal = (0..TABLE_SIZE)
-            .map(|k| shapes.longitudinal(-std::f64::consts::FRAC_PI_2 + step * k as f64))
+            .map(|k| shapes.longitudinal(table_theta(k)))
             .collect();
         // N^G = (2/π) ∫_{π/2}^{π} N' dφ; the stored forward integrals cover both signs of φ.
         let n_g = [
@@ -282,11 +326,7 @@ impl LobeTables {
     /// `L_X(θ)` of R, TT, TRT, linearly interpolated at `theta` (radians, clamped to ±π/2).
     #[inline]
     pub fn longitudinal_at(&self, theta: f32) -> [f32; 3] {
-        let x = ((theta + FRAC_PI_2) * ((TABLE_SIZE - 1) as f32 / PI))
-            .clamp(0.0, (TABLE_SIZE - 1) as f32);
-        // NaN clamps to NaN and casts to 0: a NaN direction reads the first entry, not garbage.
-        let i = (x as usize).min(TABLE_SIZE - 2);
-        let t = x - i as f32;
+        let (i, t) = table_lookup(theta);
         let (a, b) = (self.longitudinal[i], self.longitudinal[i + 1]);
         [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * t)
     }
@@ -890,7 +930,7 @@ pub struct PhysicalRow {
 /// [`PhysicalDual`] reads at the light's θ_i as [`DualAfc`] does).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhysicalTables {
-    /// [`TABLE_SIZE`] rows at equally spaced θ from −π/2 to π/2.
+    /// [`TABLE_SIZE`] rows at the inclinations [`table_theta`].
     pub rows: Vec<PhysicalRow>,
 }
 
@@ -918,11 +958,10 @@ impl PhysicalTables {
             .map(|&(h, w)| (PhysicalHair::new(p, h as f32), w))
             .collect();
         let center = PhysicalHair::new(p, 0.0);
-        let step = P / (TABLE_SIZE - 1) as f64;
         let rows = (0..TABLE_SIZE)
             .map(|k| {
                 // Directions exactly along the fiber carry no energy; stay just inside.
-                let theta_o = (-H + step * k as f64).clamp(-H + 1e-3, H - 1e-3);
+                let theta_o = table_theta(k).clamp(-H + 1e-3, H - 1e-3);
                 let wo = dir_f32(theta_o, 0.0);
                 // θ_i line at h = 0, summing a few azimuths so no lobe is at a zero of N_p.
                 let mut line = vec![[0f64; 4]; theta_nodes.len()];
@@ -999,10 +1038,7 @@ impl PhysicalTables {
 
     /// The row at `theta` (radians), linearly interpolated.
     pub fn row_at(&self, theta: f32) -> PhysicalRow {
-        let x = ((theta + FRAC_PI_2) * ((TABLE_SIZE - 1) as f32 / PI))
-            .clamp(0.0, (TABLE_SIZE - 1) as f32);
-        let i = (x as usize).min(TABLE_SIZE - 2);
-        let t = x - i as f32;
+        let (i, t) = table_lookup(theta);
         let (a, b) = (&self.rows[i], &self.rows[i + 1]);
         let l = |x: Rgb, y: Rgb| x + (y - x) * t;
         let s = |x: f32, y: f32| x + (y - x) * t;

@@ -135,10 +135,12 @@ impl LobeShapes {
         let g = self.glint_azimuthal_width;
         let gl_back = 2.0 * gaussian_segment_avg(0.0, FRAC_PI_2, c0, c1, g);
         let gl_fwd = 2.0 * gaussian_segment_avg(FRAC_PI_2, PI, c0, c1, g);
+        // The erf fit's rounding can leave −1e-16 where a Gaussian has no mass.
+        let pos = |v: f64| v.max(0.0) as f32;
         AzimuthalIntegrals {
-            r: [r_back as f32, r_fwd as f32],
-            tt: [tt_back as f32, tt_fwd as f32],
-            glint: [gl_back as f32, gl_fwd as f32],
+            r: [pos(r_back), pos(r_fwd)],
+            tt: [pos(tt_back), pos(tt_fwd)],
+            glint: [pos(gl_back), pos(gl_fwd)],
         }
     }
 }
