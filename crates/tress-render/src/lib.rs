@@ -1,1 +1,351 @@
-//! tress-render (being written).
+//! tress-render: a CPU tile renderer for hair look-dev.
+//!
+//! Strands are drawn as camera-facing ribbons with analytic anti-aliased coverage (hair is
+//! thinner than a pixel), kept per pixel in an A-buffer of the K nearest fragments plus a
+//! merged remainder, and composited front to back. Every fragment is shaded with the compiled
+//! material through `tress_shading::material::Shader`; per light a deep opacity map gives each
+//! point the number of hairs toward the light, from which dual scattering's global term is
+//! formed. Outputs are per-lobe AOVs (they add up to the beauty), PNG and multi-layer EXR.
+//!
+//! Deterministic: tiles are independent, shadow maps accumulate in fixed point, so the same
+//! inputs give byte-identical images at any thread count.
+
+mod dom;
+mod ext;
+mod geom;
+mod output;
+mod render;
+mod scene;
+
+use std::sync::atomic::AtomicBool;
+
+use tress_shading::Rgb;
+
+pub use ext::{CompiledMaterial, Ellipsoid, StrandSet};
+pub use output::{encode_png, write_exr_atomic, write_png_atomic, OutputError};
+pub use scene::{
+    light_preset, Camera, Light, LightKind, Scene, SceneError, DEFAULT_BACKGROUND,
+    DEFAULT_FOV_Y_DEG, HEAD_ALBEDO, LIGHT_PRESETS,
+};
+
+/// How big, how many samples, how many threads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Sub-pixel sample positions per pixel (a fixed pattern; 1 = pixel center).
+    pub samples: u32,
+    /// Worker threads; 0 = one per core.
+    pub threads: usize,
+    /// Seed of the per-fragment jitter (the same seed gives the same image).
+    pub seed: u64,
+    /// Exposure in stops applied when writing PNG (EXR stays linear and unexposed).
+    pub exposure: f32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            samples: 4,
+            threads: 0,
+            seed: 0,
+            exposure: 0.0,
+        }
+    }
+}
+
+/// Largest accepted image side, pixels.
+pub const MAX_SIDE: u32 = 16384;
+/// Largest accepted samples per pixel.
+pub const MAX_SAMPLES: u32 = 256;
+
+impl RenderSettings {
+    /// Checks the settings, naming the offending field.
+    pub fn validate(&self) -> Result<(), RenderError> {
+        let bad = |m: String| Err(RenderError::Settings(m));
+        if self.width == 0 || self.height == 0 || self.width > MAX_SIDE || self.height > MAX_SIDE {
+            return bad(format!(
+                "size must be between 1x1 and {MAX_SIDE}x{MAX_SIDE}, got {}x{}",
+                self.width, self.height
+            ));
+        }
+        if self.samples == 0 || self.samples > MAX_SAMPLES {
+            return bad(format!(
+                "samples must be in 1..={MAX_SAMPLES}, got {}",
+                self.samples
+            ));
+        }
+        if !self.exposure.is_finite() {
+            return bad(format!("exposure must be finite, got {}", self.exposure));
+        }
+        Ok(())
+    }
+}
+
+/// Names of the image outputs, in EXR layer order.
+pub const AOV_NAMES: [&str; 10] = [
+    "beauty", "r", "tt", "trt", "glint", "back", "forward", "head", "alpha", "depth",
+];
+
+/// The rendered images, linear, row-major from the top left.
+///
+/// `beauty = r + tt + trt + glint + back + forward + head + background·(1 − alpha)`: the six
+/// lobe AOVs are the hair's radiance (premultiplied by coverage), `head` is the diffuse head
+/// occluder; with no head and a black background the lobes add up to the beauty exactly.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Aovs {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The final image (includes the background).
+    pub beauty: Vec<Rgb>,
+    /// Primary highlight R.
+    pub r: Vec<Rgb>,
+    /// Transmission TT.
+    pub tt: Vec<Rgb>,
+    /// Secondary highlight TRT (without glints).
+    pub trt: Vec<Rgb>,
+    /// Glints.
+    pub glint: Vec<Rgb>,
+    /// Dual scattering back scattering.
+    pub back: Vec<Rgb>,
+    /// Dual scattering forward scattering.
+    pub forward: Vec<Rgb>,
+    /// The head occluder's diffuse shading.
+    pub head: Vec<Rgb>,
+    /// Coverage in [0, 1].
+    pub alpha: Vec<f32>,
+    /// Camera depth of the nearest fragment (scene units along the view axis), 0 where empty.
+    pub depth: Vec<f32>,
+    /// The background color the beauty was composited over.
+    pub background: Rgb,
+}
+
+impl Aovs {
+    fn new(width: u32, height: u32, background: Rgb) -> Aovs {
+        let n = width as usize * height as usize;
+        Aovs {
+            width,
+            height,
+            beauty: vec![background; n],
+            r: vec![Rgb::ZERO; n],
+            tt: vec![Rgb::ZERO; n],
+            trt: vec![Rgb::ZERO; n],
+            glint: vec![Rgb::ZERO; n],
+            back: vec![Rgb::ZERO; n],
+            forward: vec![Rgb::ZERO; n],
+            head: vec![Rgb::ZERO; n],
+            alpha: vec![0.0; n],
+            depth: vec![0.0; n],
+            background,
+        }
+    }
+
+    fn set(&mut self, i: usize, p: &render::PixelOut) {
+        let l = &p.lobes;
+        self.r[i] = l.r;
+        self.tt[i] = l.tt;
+        self.trt[i] = l.trt;
+        self.glint[i] = l.glint;
+        self.back[i] = l.back;
+        self.forward[i] = l.forward;
+        self.head[i] = p.head;
+        self.alpha[i] = p.alpha;
+        self.depth[i] = p.depth;
+        self.beauty[i] = l.r
+            + l.tt
+            + l.trt
+            + l.glint
+            + l.back
+            + l.forward
+            + p.head
+            + self.background * (1.0 - p.alpha);
+    }
+
+    /// A color AOV by name (`beauty`, `r`, `tt`, `trt`, `glint`, `back`, `forward`, `head`).
+    pub fn rgb(&self, name: &str) -> Option<&[Rgb]> {
+        Some(match name {
+            "beauty" => &self.beauty,
+            "r" => &self.r,
+            "tt" => &self.tt,
+            "trt" => &self.trt,
+            "glint" => &self.glint,
+            "back" => &self.back,
+            "forward" => &self.forward,
+            "head" => &self.head,
+            _ => return None,
+        })
+    }
+
+    /// A scalar AOV by name (`alpha`, `depth`).
+    pub fn scalar(&self, name: &str) -> Option<&[f32]> {
+        match name {
+            "alpha" => Some(&self.alpha),
+            "depth" => Some(&self.depth),
+            _ => None,
+        }
+    }
+}
+
+/// Why a render did not produce an image.
+#[derive(Debug)]
+pub enum RenderError {
+    /// The cancel flag was raised.
+    Cancelled,
+    /// Bad settings (the message names the field).
+    Settings(String),
+    /// A bad scene (the message names the field).
+    Scene(String),
+    /// The strands are malformed.
+    Hair(String),
+    /// The thread pool could not be created.
+    Threads(String),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::Cancelled => write!(f, "render cancelled"),
+            RenderError::Settings(m) => write!(f, "render settings: {m}"),
+            RenderError::Scene(m) => write!(f, "scene: {m}"),
+            RenderError::Hair(m) => write!(f, "hair: {m}"),
+            RenderError::Threads(m) => write!(f, "thread pool: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+fn check_inputs(
+    scene: &Scene,
+    hair: &StrandSet,
+    settings: &RenderSettings,
+) -> Result<(), RenderError> {
+    settings.validate()?;
+    scene.validate().map_err(RenderError::Scene)?;
+    check_hair(hair)
+}
+
+fn check_hair(h: &StrandSet) -> Result<(), RenderError> {
+    let n = h.points.len();
+    if h.radii.len() != n {
+        return Err(RenderError::Hair(format!(
+            "{} radii for {n} points",
+            h.radii.len()
+        )));
+    }
+    if h.offsets.first().is_some_and(|&o| o != 0)
+        || h.offsets.windows(2).any(|w| w[0] > w[1])
+        || h.offsets.last().is_some_and(|&o| o as usize != n)
+    {
+        return Err(RenderError::Hair(
+            "strand offsets must rise from 0 to the point count".into(),
+        ));
+    }
+    if let Some(i) = h.points.iter().position(|p| !p.is_finite()) {
+        return Err(RenderError::Hair(format!("point {i} is not finite")));
+    }
+    if let Some(i) = h.radii.iter().position(|r| !r.is_finite() || *r < 0.0) {
+        return Err(RenderError::Hair(format!(
+            "radius {i} must be finite and not negative"
+        )));
+    }
+    Ok(())
+}
+
+fn with_threads<T: Send>(
+    threads: usize,
+    f: impl FnOnce() -> Result<T, RenderError> + Send,
+) -> Result<T, RenderError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| RenderError::Threads(e.to_string()))?;
+    pool.install(f)
+}
+
+/// Renders `hair` with `material` in `scene`. `progress` receives the finished fraction in
+/// [0, 1] (from worker threads); raising `cancel` stops the render with
+/// [`RenderError::Cancelled`].
+pub fn render(
+    scene: &Scene,
+    hair: &StrandSet,
+    material: &CompiledMaterial,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(f32) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Aovs, RenderError> {
+    check_inputs(scene, hair, settings)?;
+    with_threads(settings.threads, || {
+        render::render_full(scene, hair, material, settings, progress, cancel)
+    })
+}
+
+/// One step of a progressive preview.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PreviewStep {
+    /// 0-based index of this refinement.
+    pub index: usize,
+    /// How many refinements there are in all.
+    pub count: usize,
+    /// Whether this is the final full-quality image.
+    pub last: bool,
+}
+
+/// The refinement ladder of a preview: (width, height, samples) from coarse to the settings'.
+pub fn preview_levels(settings: &RenderSettings) -> Vec<(u32, u32, u32)> {
+    let mut out = Vec::new();
+    for div in [4u32, 2] {
+        let (w, h) = (settings.width / div, settings.height / div);
+        if w >= 16 && h >= 16 {
+            out.push((w, h, 1));
+        }
+    }
+    out.push((settings.width, settings.height, settings.samples));
+    out
+}
+
+/// A progressive render for the editor: the levels of [`preview_levels`] (quarter, half, then
+/// full resolution), calling `on_image` with each finished image. The shadow maps are built
+/// once and shared by every level. Raising `cancel` stops between tiles; the images already
+/// delivered stay valid. Returns the last image.
+pub fn render_preview(
+    scene: &Scene,
+    hair: &StrandSet,
+    material: &CompiledMaterial,
+    settings: &RenderSettings,
+    cancel: &AtomicBool,
+    on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
+) -> Result<Aovs, RenderError> {
+    check_inputs(scene, hair, settings)?;
+    let levels = preview_levels(settings);
+    with_threads(settings.threads, || {
+        let q = render::Quality::for_settings(settings);
+        let cache = ext::TableCache::new();
+        let p = render::prepare(scene, hair, material, &cache, &q, cancel)?;
+        let mut last = None;
+        for (index, &(w, h, s)) in levels.iter().enumerate() {
+            let ql = render::Quality {
+                k: if s <= 1 { 8 } else { q.k },
+                ..q
+            };
+            let img =
+                render::render_view(&p, w, h, s, &ql, settings.seed, &|_| {}, (0.0, 1.0), cancel)?;
+            on_image(
+                &img,
+                PreviewStep {
+                    index,
+                    count: levels.len(),
+                    last: index + 1 == levels.len(),
+                },
+            );
+            last = Some(img);
+        }
+        last.ok_or(RenderError::Cancelled)
+    })
+}

@@ -1,0 +1,72 @@
+//! Renders a procedural head groom to PNG files in /tmp, for looking at and timing.
+//! `cargo run --release -p tress-render --example demo -- [strands] [segments] [size] [samples] [preset]`
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use tress_render::*;
+
+fn groom(strands: usize, segs: usize, seed: u64) -> (StrandSet, Ellipsoid) {
+    let g = tress_hair::generate(&tress_hair::GroomParams {
+        strands,
+        points_per_strand: segs + 1,
+        seed,
+        ..Default::default()
+    });
+    (g.strands, g.head.expect("head groom"))
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let strands = a.get(1).and_then(|v| v.parse().ok()).unwrap_or(20000);
+    let segs = a.get(2).and_then(|v| v.parse().ok()).unwrap_or(16);
+    let size = a.get(3).and_then(|v| v.parse().ok()).unwrap_or(512);
+    let samples = a.get(4).and_then(|v| v.parse().ok()).unwrap_or(4);
+    let preset = a.get(5).cloned().unwrap_or_else(|| "three_point".into());
+    let t0 = Instant::now();
+    let (hair, head) = groom(strands, segs, 7);
+    println!("groom {:?}", t0.elapsed());
+    let scene = Scene::framed(hair.bounds(), &preset, Some(head)).unwrap();
+    let mut m = tress_shading::dual::AfcMaterial {
+        single: tress_shading::afc::AfcParams::default(),
+        multiple: Some(Default::default()),
+    };
+    if std::env::var_os("NO_DUAL").is_some() {
+        m.multiple = None;
+    }
+    let mat = CompiledMaterial(tress_shading::material::Material::Afc(m));
+    let settings = RenderSettings {
+        width: size,
+        height: size,
+        samples,
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let img = render(
+        &scene,
+        &hair,
+        &mat,
+        &settings,
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    println!(
+        "render {}x{} {} strands x {} segs, {} spp: {:?}",
+        size,
+        size,
+        strands,
+        segs,
+        samples,
+        t0.elapsed()
+    );
+    for n in ["beauty", "r", "trt", "tt", "alpha"] {
+        write_png_atomic(
+            std::path::Path::new(&format!("/tmp/demo_{n}.png")),
+            &img,
+            n,
+            0.0,
+        )
+        .unwrap();
+    }
+}

@@ -1,0 +1,306 @@
+//! Deep opacity maps: per light, a light-space grid of hair counts by depth, giving every
+//! shading point the (fractional) number of hairs n between it and the light.
+//!
+//! Splats are accumulated in fixed point with atomic integer adds, so the map is identical
+//! whatever the thread count or scheduling (integer addition is associative; float is not).
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::geom::Hair;
+use crate::scene::{Light, LightKind};
+
+/// Fixed-point scale of splatted hair counts (1/65536 of a hair).
+const FIXED: f32 = 65536.0;
+
+/// How a light looks at the scene: orthographic (directional) or perspective (point, spot).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LightView {
+    eye: Vec3,
+    right: Vec3,
+    up: Vec3,
+    fwd: Vec3,
+    /// Orthographic: texels per unit. Perspective: texels per unit of tan.
+    scale: f32,
+    perspective: bool,
+    half_res: f32,
+    near: f32,
+}
+
+impl LightView {
+    fn new(light: &Light, center: Vec3, radius: f32, res: usize) -> LightView {
+        let half_res = 0.5 * res as f32;
+        let basis = |fwd: Vec3| {
+            let helper = if fwd.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
+            let right = fwd.cross(helper).normalize();
+            let up = right.cross(fwd);
+            (right, up)
+        };
+        match light.kind {
+            LightKind::Directional { direction } => {
+                let fwd = -direction.normalize_or(Vec3::Y);
+                let (right, up) = basis(fwd);
+                LightView {
+                    eye: center - fwd * radius,
+                    right,
+                    up,
+                    fwd,
+                    scale: half_res / (1.02 * radius),
+                    perspective: false,
+                    half_res,
+                    near: 0.0,
+                }
+            }
+            LightKind::Point { position } | LightKind::Spot { position, .. } => {
+                let d = center - position;
+                let dist = d.length().max(1e-4);
+                let fwd = d / dist;
+                let (right, up) = basis(fwd);
+                let half = (radius * 1.02 / dist).clamp(0.0, 0.97).asin().max(0.05);
+                LightView {
+                    eye: position,
+                    right,
+                    up,
+                    fwd,
+                    scale: half_res / half.tan(),
+                    perspective: true,
+                    half_res,
+                    near: (dist - radius).max(1e-3 * radius),
+                }
+            }
+        }
+    }
+
+    /// Texel coordinates, depth along the light's axis, and texels per scene unit there.
+    #[inline]
+    fn project(&self, p: Vec3) -> Option<(Vec2, f32, f32)> {
+        let c = p - self.eye;
+        let z = c.dot(self.fwd);
+        let (x, y) = (c.dot(self.right), c.dot(self.up));
+        if self.perspective {
+            if z < self.near * 0.5 {
+                return None;
+            }
+            let k = self.scale / z;
+            Some((
+                Vec2::new(self.half_res + x * k, self.half_res - y * k),
+                z,
+                k,
+            ))
+        } else {
+            Some((
+                Vec2::new(
+                    self.half_res + x * self.scale,
+                    self.half_res - y * self.scale,
+                ),
+                z,
+                self.scale,
+            ))
+        }
+    }
+}
+
+/// One light's deep opacity map.
+pub(crate) struct DeepOpacityMap {
+    view: LightView,
+    res: usize,
+    layers: usize,
+    /// Depth where each texel's first layer starts (∞ where no hair is near).
+    z0: Vec<f32>,
+    /// Depth extent covered by the layers.
+    extent: f32,
+    /// Hair count inside each layer, `[texel][layer]`.
+    bins: Vec<f32>,
+    /// Cumulative count up to and including each layer.
+    cumulative: Vec<f32>,
+}
+
+impl DeepOpacityMap {
+    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`).
+    pub(crate) fn build(
+        light: &Light,
+        hair: &Hair,
+        center: Vec3,
+        radius: f32,
+        res: usize,
+        layers: usize,
+    ) -> DeepOpacityMap {
+        let view = LightView::new(light, center, radius, res);
+        let extent = match light.kind {
+            LightKind::Directional { .. } => 2.0 * radius,
+            _ => {
+                let dist = (center - view.eye).length();
+                (dist + radius) - view.near
+            }
+        }
+        .max(1e-4);
+        let texels = res * res;
+        let nseg = hair.segment_count();
+        let chunk = 4096;
+
+        // Pass 1: the nearest hair depth per texel (positive floats order like their bits).
+        let zmin: Vec<AtomicU32> = (0..texels)
+            .map(|_| AtomicU32::new(f32::INFINITY.to_bits()))
+            .collect();
+        (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
+            for s in c * chunk..((c + 1) * chunk).min(nseg) {
+                walk_segment(hair, s, &view, |uv, z, _area| {
+                    let (x, y) = (uv.x.floor() as isize, uv.y.floor() as isize);
+                    if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
+                        zmin[y as usize * res + x as usize]
+                            .fetch_min(z.max(0.0).to_bits(), Ordering::Relaxed);
+                    }
+                });
+            }
+        });
+        let zmin: Vec<f32> = zmin
+            .into_iter()
+            .map(|a| f32::from_bits(a.into_inner()))
+            .collect();
+        // Dilate by one texel so bilinear splats and lookups find a start depth.
+        let mut z0 = vec![f32::INFINITY; texels];
+        z0.par_chunks_mut(res).enumerate().for_each(|(y, row)| {
+            for (x, out) in row.iter_mut().enumerate() {
+                let mut m = f32::INFINITY;
+                for dy in -1isize..=1 {
+                    for dx in -1isize..=1 {
+                        let (xx, yy) = (x as isize + dx, y as isize + dy);
+                        if xx >= 0 && yy >= 0 && (xx as usize) < res && (yy as usize) < res {
+                            m = m.min(zmin[yy as usize * res + xx as usize]);
+                        }
+                    }
+                }
+                // Start a little in front so the nearest hair lies inside layer 0.
+                *out = m - 0.002 * extent;
+            }
+        });
+
+        // Pass 2: splat projected hair area (in texel² = hair count per texel) into layers.
+        let acc: Vec<AtomicU32> = (0..texels * layers).map(|_| AtomicU32::new(0)).collect();
+        let lf = layers as f32;
+        (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
+            for s in c * chunk..((c + 1) * chunk).min(nseg) {
+                walk_segment(hair, s, &view, |uv, z, area| {
+                    let p = uv - Vec2::splat(0.5);
+                    let (x0, y0) = (p.x.floor(), p.y.floor());
+                    let (fx, fy) = (p.x - x0, p.y - y0);
+                    for (dx, dy, w) in [
+                        (0, 0, (1.0 - fx) * (1.0 - fy)),
+                        (1, 0, fx * (1.0 - fy)),
+                        (0, 1, (1.0 - fx) * fy),
+                        (1, 1, fx * fy),
+                    ] {
+                        let (x, y) = (x0 as isize + dx, y0 as isize + dy);
+                        if x < 0 || y < 0 || x as usize >= res || y as usize >= res {
+                            continue;
+                        }
+                        let t = y as usize * res + x as usize;
+                        let zs = z0[t];
+                        if !zs.is_finite() {
+                            continue;
+                        }
+                        let q = layer_position((z - zs) / extent, lf);
+                        let k = (q as usize).min(layers - 1);
+                        let v = (area * w * FIXED).round() as u32;
+                        if v > 0 {
+                            acc[t * layers + k].fetch_add(v, Ordering::Relaxed);
+                        }
+                    }
+                });
+            }
+        });
+        let bins: Vec<f32> = acc
+            .into_iter()
+            .map(|a| a.into_inner() as f32 / FIXED)
+            .collect();
+        let mut cumulative = bins.clone();
+        cumulative.par_chunks_mut(layers).for_each(|c| {
+            for k in 1..c.len() {
+                c[k] += c[k - 1];
+            }
+        });
+        DeepOpacityMap {
+            view,
+            res,
+            layers,
+            z0,
+            extent,
+            bins,
+            cumulative,
+        }
+    }
+
+    /// The number of hairs between `p` and the light (bilinear across texels, linear within a
+    /// layer, so it is continuous in p).
+    pub(crate) fn hair_count(&self, p: Vec3) -> f32 {
+        let Some((uv, z, _)) = self.view.project(p) else {
+            return 0.0;
+        };
+        let q = uv - Vec2::splat(0.5);
+        let (x0, y0) = (q.x.floor(), q.y.floor());
+        let (fx, fy) = (q.x - x0, q.y - y0);
+        let lf = self.layers as f32;
+        let mut n = 0.0;
+        for (dx, dy, w) in [
+            (0, 0, (1.0 - fx) * (1.0 - fy)),
+            (1, 0, fx * (1.0 - fy)),
+            (0, 1, (1.0 - fx) * fy),
+            (1, 1, fx * fy),
+        ] {
+            let (x, y) = (x0 as isize + dx, y0 as isize + dy);
+            if x < 0 || y < 0 || x as usize >= self.res || y as usize >= self.res || w == 0.0 {
+                continue;
+            }
+            let t = y as usize * self.res + x as usize;
+            let zs = self.z0[t];
+            if !zs.is_finite() || z <= zs {
+                continue;
+            }
+            let qd = layer_position((z - zs) / self.extent, lf);
+            let base = t * self.layers;
+            let k = qd as usize;
+            let v = if k >= self.layers {
+                self.cumulative[base + self.layers - 1]
+            } else {
+                let before = if k == 0 {
+                    0.0
+                } else {
+                    self.cumulative[base + k - 1]
+                };
+                before + (qd - k as f32) * self.bins[base + k]
+            };
+            n += w * v;
+        }
+        n
+    }
+}
+
+/// Layer coordinate of a relative depth x ∈ [0, 1]: layers are quadratically spaced, thin at
+/// the front where the shadow changes fastest.
+#[inline]
+fn layer_position(x: f32, layers: f32) -> f32 {
+    x.max(0.0).sqrt() * layers
+}
+
+/// Walks one segment in light space in steps of at most one texel, calling `f(uv, depth,
+/// area)` with the projected hair area (texel²) of each piece.
+#[inline]
+fn walk_segment(hair: &Hair, s: usize, view: &LightView, mut f: impl FnMut(Vec2, f32, f32)) {
+    let (p0, p1, r0, r1) = hair.segment_world(s);
+    let (Some(a), Some(b)) = (view.project(p0), view.project(p1)) else {
+        return;
+    };
+    let len = (b.0 - a.0).length();
+    let steps = (len.ceil() as usize).clamp(1, 4096);
+    let piece = len / steps as f32;
+    for j in 0..steps {
+        let t = (j as f32 + 0.5) / steps as f32;
+        let p = p0.lerp(p1, t);
+        let r = r0 + (r1 - r0) * t;
+        if let Some((uv, z, k)) = view.project(p) {
+            f(uv, z, 2.0 * r * k * piece);
+        }
+    }
+}

@@ -1,0 +1,171 @@
+//! The strands prepared for rendering: segments, smooth tangents, and the head ellipsoid's
+//! ray queries.
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use crate::ext::{Ellipsoid, StrandSet};
+
+/// Strands flattened into segments, with a smooth tangent per point.
+pub(crate) struct Hair<'a> {
+    pub set: &'a StrandSet,
+    /// Tangent per point (root → tip), averaged over the adjacent segments.
+    pub tangents: Vec<Vec3>,
+    /// First point index of each segment.
+    pub seg_point: Vec<u32>,
+    /// Strand of each segment.
+    pub seg_strand: Vec<u32>,
+}
+
+impl<'a> Hair<'a> {
+    /// Prepares `set` (already validated).
+    pub fn new(set: &'a StrandSet) -> Hair<'a> {
+        let n = set.strand_count();
+        let mut seg_point = Vec::new();
+        let mut seg_strand = Vec::new();
+        for s in 0..n {
+            let r = set.strand(s);
+            for i in r.start..r.end.saturating_sub(1) {
+                seg_point.push(i as u32);
+                seg_strand.push(s as u32);
+            }
+        }
+        let mut tangents = vec![Vec3::X; set.points.len()];
+        let pts = &set.points;
+        // Per strand in parallel; every tangent depends only on its neighbours.
+        let ranges: Vec<_> = (0..n).map(|s| set.strand(s)).collect();
+        let per: Vec<Vec<Vec3>> = ranges
+            .par_iter()
+            .map(|r| {
+                (r.start..r.end)
+                    .map(|i| {
+                        let a = if i > r.start { pts[i - 1] } else { pts[i] };
+                        let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
+                        (b - a).try_normalize().unwrap_or(Vec3::X)
+                    })
+                    .collect()
+            })
+            .collect();
+        for (r, t) in ranges.iter().zip(per) {
+            tangents[r.clone()].copy_from_slice(&t);
+        }
+        Hair {
+            set,
+            tangents,
+            seg_point,
+            seg_strand,
+        }
+    }
+
+    /// Number of segments.
+    #[inline]
+    pub fn segment_count(&self) -> usize {
+        self.seg_point.len()
+    }
+
+    /// End points and radii of segment `s`.
+    #[inline]
+    pub fn segment_world(&self, s: usize) -> (Vec3, Vec3, f32, f32) {
+        let i = self.seg_point[s] as usize;
+        let p = &self.set.points;
+        let r = &self.set.radii;
+        (p[i], p[i + 1], r[i], r[i + 1])
+    }
+
+    /// Position, tangent, strand id, t along the strand and root UV at parameter `u` of
+    /// segment `s`.
+    #[inline]
+    pub fn point_on(&self, s: usize, u: f32) -> (Vec3, Vec3, u32, f32, Vec2) {
+        let i = self.seg_point[s] as usize;
+        let strand = self.seg_strand[s];
+        let r = self.set.strand(strand as usize);
+        let pos = self.set.points[i].lerp(self.set.points[i + 1], u);
+        let tan = self.tangents[i]
+            .lerp(self.tangents[i + 1], u)
+            .try_normalize()
+            .unwrap_or(self.tangents[i]);
+        let nseg = (r.end - r.start).saturating_sub(1).max(1) as f32;
+        let t = ((i - r.start) as f32 + u) / nseg;
+        let uv = self
+            .set
+            .root_uv
+            .get(strand as usize)
+            .copied()
+            .unwrap_or(Vec2::ZERO);
+        (pos, tan, strand, t.clamp(0.0, 1.0), uv)
+    }
+}
+
+/// The nearest hit distance of the ray `o + t d` (t > 0) with the ellipsoid, if any.
+#[inline]
+pub(crate) fn ray_ellipsoid(e: &Ellipsoid, o: Vec3, d: Vec3) -> Option<f32> {
+    let inv = e.radii.recip();
+    let oo = (o - e.center) * inv;
+    let dd = d * inv;
+    let a = dd.dot(dd);
+    let b = oo.dot(dd);
+    let c = oo.dot(oo) - 1.0;
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let t0 = (-b - sq) / a;
+    let t1 = (-b + sq) / a;
+    if t0 > 0.0 {
+        Some(t0)
+    } else if t1 > 0.0 {
+        Some(t1)
+    } else {
+        None
+    }
+}
+
+/// Outward unit normal of the ellipsoid at a surface point.
+#[inline]
+pub(crate) fn ellipsoid_normal(e: &Ellipsoid, p: Vec3) -> Vec3 {
+    let inv = e.radii.recip();
+    ((p - e.center) * inv * inv)
+        .try_normalize()
+        .unwrap_or(Vec3::Y)
+}
+
+/// How much of the light toward `wi` (at distance `dist`) reaches `p` past the head: 1 clear,
+/// 0 blocked, with a narrow soft edge so shadow boundaries do not alias.
+#[inline]
+pub(crate) fn head_visibility(e: &Ellipsoid, p: Vec3, wi: Vec3, dist: f32) -> f32 {
+    let inv = e.radii.recip();
+    let o = (p - e.center) * inv;
+    let d = wi * inv;
+    let dd = d.dot(d);
+    let t = -o.dot(d) / dd;
+    if t <= 0.0 || t >= dist {
+        return 1.0;
+    }
+    let m = (o + d * t).length();
+    crate::scene::smoothstep(0.97, 1.03, m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_hits_unit_sphere_at_distance_and_shadow_is_cast() {
+        let e = Ellipsoid {
+            center: Vec3::ZERO,
+            radii: Vec3::new(2.0, 1.0, 1.0),
+        };
+        let t = ray_ellipsoid(&e, Vec3::new(-5.0, 0.0, 0.0), Vec3::X).unwrap();
+        assert!((t - 3.0).abs() < 1e-5);
+        assert!(ray_ellipsoid(&e, Vec3::new(-5.0, 2.0, 0.0), Vec3::X).is_none());
+        let n = ellipsoid_normal(&e, Vec3::new(2.0, 0.0, 0.0));
+        assert!((n - Vec3::X).length() < 1e-6);
+        // A point behind the head, light in front: blocked; light behind it: clear.
+        let p = Vec3::new(0.0, 0.0, -3.0);
+        assert_eq!(head_visibility(&e, p, Vec3::Z, f32::INFINITY), 0.0);
+        assert_eq!(head_visibility(&e, p, -Vec3::Z, f32::INFINITY), 1.0);
+        // A point light between the point and the head does not get shadowed.
+        assert_eq!(head_visibility(&e, p, Vec3::Z, 1.0), 1.0);
+    }
+}

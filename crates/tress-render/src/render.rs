@@ -1,0 +1,757 @@
+//! The tile renderer: strands projected as camera-facing ribbons, binned to tiles, rasterized
+//! with analytic coverage into a per-pixel A-buffer (K nearest fragments plus a merged
+//! remainder), then shaded front to back.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+use tress_shading::Rgb;
+
+use crate::dom::DeepOpacityMap;
+use crate::ext::{
+    CompiledMaterial, Ellipsoid, ShadeSample, Shader, ShadingContext, StrandSet, TableCache,
+};
+use crate::geom::{ellipsoid_normal, head_visibility, ray_ellipsoid, Hair};
+use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
+use crate::{Aovs, RenderError, RenderSettings};
+
+/// Tile edge in pixels.
+const TILE: usize = 32;
+/// Segment id marking the head occluder's fragment.
+const HEAD: u32 = u32::MAX;
+/// Fragments below this coverage are dropped.
+const MIN_COVERAGE: f32 = 1.0 / 4096.0;
+/// Compositing stops once the remaining transmittance falls below this.
+const OPAQUE: f32 = 1e-4;
+/// Hair transmittance per hair crossed for materials without dual scattering (single
+/// scattering is shadowed by exp(−k·n): a hair passes much of the light it does not reflect).
+const SINGLE_SHADOW_K: f32 = 0.6;
+/// Hair shadows on the head: transmittance exp(−k·n).
+const HEAD_SHADOW_K: f32 = 0.5;
+
+/// Internal knobs beyond [`RenderSettings`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Quality {
+    /// Fragments kept per pixel before the remainder.
+    pub k: usize,
+    /// Deep opacity map resolution (texels per side) and layers.
+    pub dom_res: usize,
+    pub dom_layers: usize,
+}
+
+impl Quality {
+    pub fn for_settings(s: &RenderSettings) -> Quality {
+        let side = s.width.max(s.height) as usize;
+        Quality {
+            k: if s.samples <= 1 { 8 } else { 16 },
+            dom_res: (side / 2).clamp(96, 512),
+            dom_layers: if side <= 320 { 16 } else { 32 },
+        }
+    }
+}
+
+/// Shading of one fragment's lights, the bridge to the material.
+pub(crate) struct Shading<'a> {
+    material: &'a CompiledMaterial,
+    constant: Option<Shader>,
+    cache: &'a TableCache,
+}
+
+/// Per light, what reaches a shading point.
+#[derive(Clone, Copy)]
+struct LightAt {
+    wi: Vec3,
+    irradiance: Rgb,
+    n: f32,
+}
+
+impl<'a> Shading<'a> {
+    pub fn new(material: &'a CompiledMaterial, cache: &'a TableCache) -> Shading<'a> {
+        let constant = if material.is_constant() {
+            material.constant_material().map(|m| Shader::new(m, cache))
+        } else {
+            None
+        };
+        Shading {
+            material,
+            constant,
+            cache,
+        }
+    }
+
+    /// Radiance toward `wo` (world) of the hair point, summed over the lights, per lobe.
+    fn shade(
+        &self,
+        ctx: &ShadingContext,
+        tangent: Vec3,
+        wo: Vec3,
+        h: f32,
+        lights: &[LightAt],
+    ) -> ShadeSample {
+        let owned;
+        let shader = match &self.constant {
+            Some(s) => s,
+            None => {
+                owned = Shader::new(&self.material.material_at(ctx), self.cache);
+                &owned
+            }
+        };
+        // Fiber frame: x along the tangent, z the view direction's part normal to it.
+        let x = tangent;
+        let wo_x = wo.dot(x);
+        let z = (wo - x * wo_x)
+            .try_normalize()
+            .unwrap_or_else(|| x.any_orthonormal_vector());
+        let y = z.cross(x);
+        let wo_l = Vec3::new(wo_x, wo.dot(y), wo.dot(z));
+        let multiple = shader.has_multiple();
+        let mut out = ShadeSample::default();
+        for l in lights {
+            if l.irradiance.max_element() <= 0.0 {
+                continue;
+            }
+            let wi_l = Vec3::new(l.wi.dot(x), l.wi.dot(y), l.wi.dot(z));
+            let theta_i = wi_l.x.clamp(-1.0, 1.0).asin();
+            let fs = shader.forward_from_hair_count(theta_i, l.n);
+            let s = shader.eval(wo_l, wi_l, ctx.strand, h, &fs);
+            let e = if multiple {
+                l.irradiance
+            } else {
+                l.irradiance * (-SINGLE_SHADOW_K * l.n).exp()
+            };
+            out.r += s.r * e;
+            out.tt += s.tt * e;
+            out.trt += s.trt * e;
+            out.glint += s.glint * e;
+            out.back += s.back * e;
+            out.forward += s.forward * e;
+        }
+        out
+    }
+}
+
+/// One segment in screen space.
+#[derive(Clone, Copy)]
+struct ScreenSeg {
+    a: Vec2,
+    b: Vec2,
+    za: f32,
+    zb: f32,
+    /// Half widths in pixels at a and b.
+    wa: f32,
+    wb: f32,
+}
+
+/// One fragment: a segment's (or the head's) coverage of one pixel.
+#[derive(Clone, Copy)]
+struct Frag {
+    depth: f32,
+    cov: f32,
+    seg: u32,
+    u: f32,
+    h: f32,
+}
+
+const EMPTY: Frag = Frag {
+    depth: f32::INFINITY,
+    cov: 0.0,
+    seg: HEAD - 1,
+    u: 0.0,
+    h: 0.0,
+};
+
+/// Everything that does not depend on the image resolution: prepared hair, shadow maps.
+pub(crate) struct Prepared<'a> {
+    pub hair: Hair<'a>,
+    pub doms: Vec<DeepOpacityMap>,
+    pub shading: Shading<'a>,
+    pub scene: &'a Scene,
+}
+
+/// Builds the light-space maps (the expensive resolution-independent part).
+pub(crate) fn prepare<'a>(
+    scene: &'a Scene,
+    set: &'a StrandSet,
+    material: &'a CompiledMaterial,
+    cache: &'a TableCache,
+    q: &Quality,
+    cancel: &AtomicBool,
+) -> Result<Prepared<'a>, RenderError> {
+    let hair = Hair::new(set);
+    let (lo, hi) = if set.points.is_empty() {
+        match &scene.head {
+            Some(h) => (h.center - h.radii, h.center + h.radii),
+            None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
+        }
+    } else {
+        sane_bounds(set.bounds())
+    };
+    let center = 0.5 * (lo + hi);
+    let radius = (0.5 * (hi - lo).length()).max(1e-3);
+    let mut doms = Vec::with_capacity(scene.lights.len());
+    for l in &scene.lights {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(RenderError::Cancelled);
+        }
+        doms.push(DeepOpacityMap::build(
+            l,
+            &hair,
+            center,
+            radius,
+            q.dom_res,
+            q.dom_layers,
+        ));
+    }
+    Ok(Prepared {
+        hair,
+        doms,
+        shading: Shading::new(material, cache),
+        scene,
+    })
+}
+
+struct View {
+    eye: Vec3,
+    right: Vec3,
+    up: Vec3,
+    fwd: Vec3,
+    f: f32,
+    cx: f32,
+    cy: f32,
+}
+
+impl View {
+    fn new(scene: &Scene, w: u32, h: u32) -> View {
+        let c = &scene.camera;
+        let fwd = (c.target - c.eye).normalize();
+        let right = fwd.cross(c.up).normalize();
+        let up = right.cross(fwd);
+        let f = 0.5 * h as f32 / (0.5 * c.fov_y_deg.to_radians()).tan();
+        View {
+            eye: c.eye,
+            right,
+            up,
+            fwd,
+            f,
+            cx: 0.5 * w as f32,
+            cy: 0.5 * h as f32,
+        }
+    }
+    /// Pixel position and camera depth.
+    #[inline]
+    fn project(&self, p: Vec3) -> (Vec2, f32) {
+        let c = p - self.eye;
+        let z = c.dot(self.fwd);
+        let k = self.f / z;
+        (
+            Vec2::new(
+                self.cx + c.dot(self.right) * k,
+                self.cy - c.dot(self.up) * k,
+            ),
+            z,
+        )
+    }
+    /// Unnormalized ray direction through pixel position q.
+    #[inline]
+    fn ray(&self, q: Vec2) -> Vec3 {
+        self.fwd + self.right * ((q.x - self.cx) / self.f) - self.up * ((q.y - self.cy) / self.f)
+    }
+}
+
+/// The deterministic sub-pixel sample positions (offsets in [0,1)², an R2 sequence; one
+/// sample sits at the pixel center).
+fn sample_pattern(n: u32) -> Vec<Vec2> {
+    let n = n.max(1);
+    if n == 1 {
+        return vec![Vec2::splat(0.5)];
+    }
+    let (a1, a2) = (0.754_877_7_f64, 0.569_840_3_f64);
+    (0..n)
+        .map(|i| {
+            let i = i as f64;
+            Vec2::new(
+                ((0.5 + a1 * i).fract()) as f32,
+                ((0.5 + a2 * i).fract()) as f32,
+            )
+        })
+        .collect()
+}
+
+/// Renders the prepared scene at one resolution.
+pub(crate) fn render_view(
+    p: &Prepared,
+    width: u32,
+    height: u32,
+    samples: u32,
+    q: &Quality,
+    seed: u64,
+    progress: &(dyn Fn(f32) + Sync),
+    progress_span: (f32, f32),
+    cancel: &AtomicBool,
+) -> Result<Aovs, RenderError> {
+    let (w, h) = (width as usize, height as usize);
+    let view = View::new(p.scene, width, height);
+    let near = 1e-3 * (p.scene.camera.target - p.scene.camera.eye).length();
+    let hair = &p.hair;
+    let nseg = hair.segment_count();
+
+    // Project every segment (order preserving, so binning below is deterministic).
+    let segs: Vec<Option<ScreenSeg>> = (0..nseg)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|s| {
+            let (p0, p1, r0, r1) = hair.segment_world(s);
+            let (a, za) = view.project(p0);
+            let (b, zb) = view.project(p1);
+            if za < near || zb < near {
+                return None;
+            }
+            Some(ScreenSeg {
+                a,
+                b,
+                za,
+                zb,
+                wa: r0 * view.f / za,
+                wb: r1 * view.f / zb,
+            })
+        })
+        .collect();
+
+    let tiles_x = w.div_ceil(TILE);
+    let tiles_y = h.div_ceil(TILE);
+    let ntiles = tiles_x * tiles_y;
+    // Bin segments to tiles: per chunk lists, then concatenated in chunk order.
+    let chunk = 16384;
+    let lists: Vec<Vec<(u32, u32)>> = (0..nseg.div_ceil(chunk))
+        .into_par_iter()
+        .map(|c| {
+            let mut out = Vec::new();
+            for s in c * chunk..((c + 1) * chunk).min(nseg) {
+                let Some(g) = &segs[s] else { continue };
+                let reach = g.wa.max(g.wb) + 1.0;
+                let lo = g.a.min(g.b) - Vec2::splat(reach);
+                let hi = g.a.max(g.b) + Vec2::splat(reach);
+                if hi.x < 0.0 || hi.y < 0.0 || lo.x >= w as f32 || lo.y >= h as f32 {
+                    continue;
+                }
+                let tx0 = (lo.x.max(0.0) as usize) / TILE;
+                let ty0 = (lo.y.max(0.0) as usize) / TILE;
+                let tx1 = ((hi.x.min(w as f32 - 1.0)) as usize) / TILE;
+                let ty1 = ((hi.y.min(h as f32 - 1.0)) as usize) / TILE;
+                for ty in ty0..=ty1 {
+                    for tx in tx0..=tx1 {
+                        out.push(((ty * tiles_x + tx) as u32, s as u32));
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let mut counts = vec![0u32; ntiles + 1];
+    for l in &lists {
+        for &(t, _) in l {
+            counts[t as usize + 1] += 1;
+        }
+    }
+    for i in 0..ntiles {
+        counts[i + 1] += counts[i];
+    }
+    let mut fill = counts.clone();
+    let mut binned = vec![0u32; counts[ntiles] as usize];
+    for l in &lists {
+        for &(t, s) in l {
+            binned[fill[t as usize] as usize] = s;
+            fill[t as usize] += 1;
+        }
+    }
+    drop(lists);
+
+    let timing = std::env::var_os("TRESS_RENDER_TIMING").is_some();
+    let t0 = std::time::Instant::now();
+    if timing {
+        eprintln!("project+bin: {} entries", binned.len());
+    }
+    let pattern = sample_pattern(samples);
+    let done = AtomicUsize::new(0);
+    let tiles: Vec<Option<TileOut>> = (0..ntiles)
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|t| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let (tx, ty) = (t % tiles_x, t / tiles_x);
+            let x0 = tx * TILE;
+            let y0 = ty * TILE;
+            let tw = TILE.min(w - x0);
+            let th = TILE.min(h - y0);
+            let bin = &binned[counts[t] as usize..counts[t + 1] as usize];
+            let out = render_tile(p, &view, &segs, bin, (x0, y0, tw, th), &pattern, q, seed);
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(
+                progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
+            );
+            Some(out)
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
+    if timing {
+        eprintln!("tiles: {:?}", t0.elapsed());
+    }
+
+    let mut aovs = Aovs::new(width, height, p.scene.background);
+    for (t, tile) in tiles.into_iter().enumerate() {
+        let tile = tile.ok_or(RenderError::Cancelled)?;
+        let (tx, ty) = (t % tiles_x, t / tiles_x);
+        let (x0, y0) = (tx * TILE, ty * TILE);
+        let tw = TILE.min(w - x0);
+        for (i, px) in tile.pixels.iter().enumerate() {
+            let (x, y) = (x0 + i % tw, y0 + i / tw);
+            aovs.set(y * w + x, px);
+        }
+    }
+    Ok(aovs)
+}
+
+/// One pixel's composited values.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct PixelOut {
+    pub lobes: ShadeSample,
+    pub head: Rgb,
+    pub alpha: f32,
+    pub depth: f32,
+}
+
+struct TileOut {
+    pixels: Vec<PixelOut>,
+}
+
+/// The head as seen through one pixel.
+#[derive(Clone, Copy)]
+struct HeadHit {
+    pos: Vec3,
+    /// Depth beyond which everything is hidden (∞ unless the head covers the whole pixel).
+    cull: f32,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn render_tile(
+    p: &Prepared,
+    view: &View,
+    segs: &[Option<ScreenSeg>],
+    bin: &[u32],
+    (x0, y0, tw, th): (usize, usize, usize, usize),
+    pattern: &[Vec2],
+    q: &Quality,
+    seed: u64,
+) -> TileOut {
+    let k = q.k;
+    let npx = tw * th;
+    let mut frags = vec![EMPTY; npx * k];
+    let mut count = vec![0u8; npx];
+    let mut rem_trans = vec![1.0f32; npx];
+    let mut rem_rep = vec![EMPTY; npx];
+    let inv_s = 1.0 / pattern.len() as f32;
+
+    // The head first: its full-coverage depth culls the hair behind it.
+    let mut heads: Vec<Option<HeadHit>> = vec![None; npx];
+    if let Some(e) = &p.scene.head {
+        for py in 0..th {
+            for px in 0..tw {
+                let i = py * tw + px;
+                let base = Vec2::new((x0 + px) as f32, (y0 + py) as f32);
+                let mut hits = 0u32;
+                let mut pos = Vec3::ZERO;
+                let mut depth = 0.0;
+                let mut far = 0.0f32;
+                for off in pattern {
+                    let d = view.ray(base + *off);
+                    if let Some(t) = ray_ellipsoid(e, view.eye, d) {
+                        hits += 1;
+                        pos += view.eye + d * t;
+                        depth += t; // d·fwd = 1, so t is the camera depth
+                        far = far.max(t);
+                    }
+                }
+                if hits > 0 {
+                    let cov = hits as f32 * inv_s;
+                    let hh = hits as f32;
+                    heads[i] = Some(HeadHit {
+                        pos: pos / hh,
+                        cull: if hits as usize == pattern.len() {
+                            far
+                        } else {
+                            f32::INFINITY
+                        },
+                    });
+                    insert(
+                        &mut frags[i * k..(i + 1) * k],
+                        &mut count[i],
+                        &mut rem_trans[i],
+                        &mut rem_rep[i],
+                        Frag {
+                            depth: depth / hh,
+                            cov,
+                            seg: HEAD,
+                            u: 0.0,
+                            h: 0.0,
+                        },
+                    );
+                }
+            }
+        }
+    }
+
+    let (fx0, fy0) = (x0 as f32, y0 as f32);
+    for &s in bin {
+        let g = segs[s as usize].as_ref().expect("binned segments project");
+        let d = g.b - g.a;
+        let l2 = d.length_squared();
+        if l2 < 1e-12 {
+            continue;
+        }
+        let inv_l2 = 1.0 / l2;
+        let inv_l = inv_l2.sqrt();
+        let reach = g.wa.max(g.wb) + 0.5;
+        let lo = g.a.min(g.b) - Vec2::splat(reach + 0.5);
+        let hi = g.a.max(g.b) + Vec2::splat(reach + 0.5);
+        let ry0 = ((lo.y - fy0).floor().max(0.0)) as usize;
+        let ry1 = ((hi.y - fy0).floor().min(th as f32 - 1.0)).max(-1.0) as isize;
+        for py in ry0 as isize..=ry1 {
+            let py = py as usize;
+            let yc = fy0 + py as f32;
+            // x range of the segment within this row's band.
+            let (mut xa, mut xb) = (g.a.x.min(g.b.x), g.a.x.max(g.b.x));
+            if d.y.abs() > 1e-6 {
+                let u0 = ((yc - reach - g.a.y) / d.y).clamp(0.0, 1.0);
+                let u1 = ((yc + 1.0 + reach - g.a.y) / d.y).clamp(0.0, 1.0);
+                let (x_0, x_1) = (g.a.x + d.x * u0, g.a.x + d.x * u1);
+                xa = x_0.min(x_1);
+                xb = x_0.max(x_1);
+            }
+            let rx0 = ((xa - reach - 1.0 - fx0).floor().max(0.0)) as usize;
+            let rx1 = (xb + reach - fx0).floor().min(tw as f32 - 1.0);
+            if rx1 < 0.0 {
+                continue;
+            }
+            for px in rx0..=rx1 as usize {
+                let base = Vec2::new(fx0 + px as f32, yc);
+                let mut cov = 0.0f32;
+                let mut u_acc = 0.0f32;
+                let mut h_acc = 0.0f32;
+                let mut spread = 0.0f32;
+                for off in pattern {
+                    let v = base + *off - g.a;
+                    let u = v.dot(d) * inv_l2;
+                    if !(0.0..1.0).contains(&u) {
+                        continue;
+                    }
+                    let sd = (d.x * v.y - d.y * v.x) * inv_l;
+                    let hw = g.wa + (g.wb - g.wa) * u;
+                    // A one pixel wide box filter across the ribbon, analytically.
+                    let lo = (sd - 0.5).max(-hw);
+                    let hi = (sd + 0.5).min(hw);
+                    let c = hi - lo;
+                    if c > 0.0 {
+                        cov += c;
+                        u_acc += c * u;
+                        h_acc += c * (0.5 * (lo + hi) / hw.max(1e-6));
+                        spread += c * (c / (2.0 * hw.max(1e-6)));
+                    }
+                }
+                let cov_px = (cov * inv_s).min(1.0);
+                if cov_px < MIN_COVERAGE {
+                    continue;
+                }
+                let i = py * tw + px;
+                let u = u_acc / cov;
+                let depth = g.za + (g.zb - g.za) * u;
+                if let Some(hh) = &heads[i] {
+                    if depth > hh.cull {
+                        continue;
+                    }
+                }
+                // h: the centroid of the covered part of the ribbon, jittered within it for
+                // thin hair so the physical model sees the whole fiber, not only h = 0.
+                let centroid = h_acc / cov;
+                let width = spread / cov;
+                let jitter = pixel_hash(x0 + px, y0 + py, s, seed) - 0.5;
+                let hval = (centroid + jitter * 2.0 * width).clamp(-1.0, 1.0);
+                insert(
+                    &mut frags[i * k..(i + 1) * k],
+                    &mut count[i],
+                    &mut rem_trans[i],
+                    &mut rem_rep[i],
+                    Frag {
+                        depth,
+                        cov: cov_px,
+                        seg: s,
+                        u,
+                        h: hval,
+                    },
+                );
+            }
+        }
+    }
+
+    // Shade front to back.
+    let mut pixels = vec![PixelOut::default(); npx];
+    let mut lights = vec![
+        LightAt {
+            wi: Vec3::Z,
+            irradiance: Rgb::ZERO,
+            n: 0.0
+        };
+        p.scene.lights.len()
+    ];
+    for i in 0..npx {
+        let n = count[i] as usize;
+        if n == 0 {
+            continue;
+        }
+        let list = &frags[i * k..i * k + n];
+        let mut out = PixelOut {
+            depth: list[0].depth,
+            ..Default::default()
+        };
+        let mut trans = 1.0f32;
+        let rem = (rem_rep[i].seg != HEAD - 1).then(|| {
+            let mut f = rem_rep[i];
+            f.cov = 1.0 - rem_trans[i];
+            f
+        });
+        for f in list.iter().chain(rem.iter()) {
+            if trans < OPAQUE {
+                break;
+            }
+            let wgt = trans * f.cov;
+            if f.seg == HEAD {
+                let (Some(e), Some(hh)) = (&p.scene.head, &heads[i]) else {
+                    continue;
+                };
+                out.head += shade_head(p, e, hh.pos) * wgt;
+            } else {
+                let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
+                for (li, (l, dom)) in p.scene.lights.iter().zip(&p.doms).enumerate() {
+                    let inc = l.incident(pos);
+                    let vis = match &p.scene.head {
+                        Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
+                        None => 1.0,
+                    };
+                    lights[li] = LightAt {
+                        wi: inc.wi,
+                        irradiance: inc.irradiance * vis,
+                        n: if vis > 0.0 { dom.hair_count(pos) } else { 0.0 },
+                    };
+                }
+                let ctx = ShadingContext {
+                    strand,
+                    t,
+                    root_uv: uv,
+                    position: pos,
+                };
+                let wo = (view.eye - pos).normalize_or(-view.fwd);
+                let s = p.shading.shade(&ctx, tan, wo, f.h, &lights);
+                out.lobes.r += s.r * wgt;
+                out.lobes.tt += s.tt * wgt;
+                out.lobes.trt += s.trt * wgt;
+                out.lobes.glint += s.glint * wgt;
+                out.lobes.back += s.back * wgt;
+                out.lobes.forward += s.forward * wgt;
+            }
+            trans *= 1.0 - f.cov;
+        }
+        out.alpha = (1.0 - trans).clamp(0.0, 1.0);
+        pixels[i] = out;
+    }
+    TileOut { pixels }
+}
+
+/// Lambertian radiance of the head at `pos`, shadowed by the hair in front of each light.
+fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
+    let n = ellipsoid_normal(e, pos);
+    let mut out = Rgb::ZERO;
+    for (l, dom) in p.scene.lights.iter().zip(&p.doms) {
+        let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
+        let c = n.dot(inc.wi);
+        if c <= 0.0 {
+            continue;
+        }
+        let t = (-HEAD_SHADOW_K * dom.hair_count(pos)).exp();
+        out += HEAD_ALBEDO * std::f32::consts::FRAC_1_PI * inc.irradiance * (c * t);
+    }
+    out
+}
+
+/// Inserts a fragment into a pixel's depth-sorted list of K, merging the overflow (always the
+/// farthest) into the remainder: its transmittance product and its most covering fragment.
+#[inline]
+fn insert(slots: &mut [Frag], count: &mut u8, rem_trans: &mut f32, rem_rep: &mut Frag, f: Frag) {
+    let k = slots.len();
+    let n = *count as usize;
+    let merge = |g: Frag, rem_trans: &mut f32, rem_rep: &mut Frag| {
+        *rem_trans *= 1.0 - g.cov;
+        if rem_rep.seg == HEAD - 1 || g.cov > rem_rep.cov {
+            *rem_rep = g;
+        }
+    };
+    if n == k {
+        let last = slots[k - 1];
+        if f.depth >= last.depth {
+            merge(f, rem_trans, rem_rep);
+            return;
+        }
+        merge(last, rem_trans, rem_rep);
+    }
+    let n_keep = n.min(k - 1);
+    let mut j = n_keep;
+    while j > 0 && slots[j - 1].depth > f.depth {
+        slots[j] = slots[j - 1];
+        j -= 1;
+    }
+    slots[j] = f;
+    *count = (n_keep + 1) as u8;
+}
+
+/// A uniform value in [0,1) per (pixel, segment, seed).
+#[inline]
+fn pixel_hash(x: usize, y: usize, s: u32, seed: u64) -> f32 {
+    use tress_shading::hash::mix64;
+    let k = mix64(seed ^ mix64(((x as u64) << 40) ^ ((y as u64) << 20) ^ u64::from(s) << 1));
+    (k >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+/// Renders with the given preparation at full settings.
+pub(crate) fn render_full(
+    scene: &Scene,
+    set: &StrandSet,
+    material: &CompiledMaterial,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(f32) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Aovs, RenderError> {
+    let q = Quality::for_settings(settings);
+    let cache = TableCache::new();
+    progress(0.0);
+    let t0 = std::time::Instant::now();
+    let p = prepare(scene, set, material, &cache, &q, cancel)?;
+    if std::env::var_os("TRESS_RENDER_TIMING").is_some() {
+        eprintln!("prepare (shadow maps): {:?}", t0.elapsed());
+    }
+    progress(0.15);
+    let a = render_view(
+        &p,
+        settings.width,
+        settings.height,
+        settings.samples,
+        &q,
+        settings.seed,
+        progress,
+        (0.15, 1.0),
+        cancel,
+    )?;
+    Ok(a)
+}
