@@ -1,0 +1,1359 @@
+//! The compiler: constant folding and a flat per-point program.
+//!
+//! Everything that does not depend on the shading context is evaluated once at compile time
+//! and written into a template [`Material`]. What remains is a `Vec<Op>` over a small register
+//! file (every register is an RGB triple; floats are stored splatted) followed by a list of
+//! patches writing registers into fields of a copy of the template. Per shading point that is
+//! one match per op and per patch: no allocation, no hash lookup, no dynamic dispatch.
+
+use crate::diag::{Diagnostic, Diagnostics};
+use crate::doc::{Document, InputValue, NodeDoc};
+use crate::registry::{DefaultValue, InputDef, LobeKind, NodeType};
+use crate::texture::{Texture, Wrap};
+use crate::validate::{analyze, literal_or_default, Analysis};
+use glam::{Vec2, Vec3};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+use tress_shading::afc::AfcParams;
+use tress_shading::dual::{AfcMaterial, MultipleParams};
+use tress_shading::energy::Normalization;
+use tress_shading::hash::unit_random;
+use tress_shading::material::Material;
+use tress_shading::physical::{sigma_a_from_concentration, sigma_a_from_reflectance, PhysicalParams};
+
+/// The shading context a graph may depend on (pinned by issue 4).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShadingContext {
+    /// Strand id (seeds per-strand randomness).
+    pub strand: u32,
+    /// Position along the strand: 0 at the root, 1 at the tip.
+    pub t: f32,
+    /// The strand's root UV on the scalp.
+    pub root_uv: Vec2,
+    /// World position of the shading point.
+    pub position: Vec3,
+}
+
+/// Glint angles from `glint_noise` are rounded to this step (degrees) so that the dual
+/// scattering table cache, keyed by lobe shape, holds a few dozen shapes instead of one per
+/// strand; a 0.5° step is invisible next to glint widths of several degrees.
+pub const GLINT_ANGLE_STEP_DEG: f32 = 0.5;
+
+const STREAM_STRAND_RANDOM: u32 = 0x5752;
+const STREAM_GLINT_ANGLE: u32 = 0x6e61;
+const STREAM_GLINT_INTENSITY: u32 = 0x6e69;
+
+/// Where an operand comes from: folded to a constant, or a register of the per-point program.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Src {
+    Const(Vec3),
+    Reg(u16),
+}
+
+impl Src {
+    #[inline(always)]
+    fn get(self, regs: &[Vec3]) -> Vec3 {
+        match self {
+            Src::Const(v) => v,
+            Src::Reg(r) => regs[r as usize],
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum MathOp {
+    Add,
+    Subtract,
+    Multiply,
+    Divide,
+    Power,
+    Min,
+    Max,
+    Clamp,
+}
+
+impl MathOp {
+    fn from_name(s: &str) -> MathOp {
+        match s {
+            "add" => MathOp::Add,
+            "subtract" => MathOp::Subtract,
+            "divide" => MathOp::Divide,
+            "power" => MathOp::Power,
+            "min" => MathOp::Min,
+            "max" => MathOp::Max,
+            "clamp" => MathOp::Clamp,
+            _ => MathOp::Multiply,
+        }
+    }
+}
+
+/// One instruction. `dst` registers are written, sources read.
+#[derive(Clone, Debug, PartialEq)]
+enum Op {
+    Info {
+        dst: u16,
+    },
+    Gradient {
+        dst: u16,
+        root: Src,
+        tip: Src,
+        start: Src,
+        end: Src,
+        smooth: bool,
+    },
+    StrandRandom {
+        dst: u16,
+        seed: u32,
+        min: Src,
+        max: Src,
+        cmin: Src,
+        cmax: Src,
+    },
+    Texture {
+        dst: u16,
+        tex: u16,
+        wrap: Wrap,
+    },
+    Noise {
+        dst: u16,
+        seed: u32,
+        octaves: u32,
+        freq: Src,
+        scalp_freq: Src,
+        min: Src,
+        max: Src,
+    },
+    Mix {
+        dst: u16,
+        a: Src,
+        b: Src,
+        f: Src,
+    },
+    Math {
+        dst: u16,
+        op: MathOp,
+        a: Src,
+        b: Src,
+        c: Src,
+    },
+    Remap {
+        dst: u16,
+        v: Src,
+        from_min: Src,
+        from_max: Src,
+        to_min: Src,
+        to_max: Src,
+        clamp: bool,
+    },
+    Hsv {
+        dst: u16,
+        c: Src,
+        h: Src,
+        s: Src,
+        v: Src,
+    },
+    GlintNoise {
+        dst: u16,
+        seed: u32,
+        amin: Src,
+        amax: Src,
+        intensity: Src,
+        jitter: Src,
+    },
+    SigmaMelanin {
+        dst: u16,
+        eu: Src,
+        pheo: Src,
+    },
+    SigmaColor {
+        dst: u16,
+        color: Src,
+        beta_n: Src,
+    },
+}
+
+#[inline(always)]
+fn lerp(a: Vec3, b: Vec3, s: Vec3) -> Vec3 {
+    // a(1 − s) + b s gives a and b exactly at s = 0 and 1.
+    a * (Vec3::ONE - s) + b * s
+}
+
+#[inline(always)]
+fn splat(x: f32) -> Vec3 {
+    Vec3::splat(x)
+}
+
+/// A cheap 32-bit lattice hash for noise (lowbias32): deterministic everywhere.
+#[inline(always)]
+fn hash32(mut x: u32) -> u32 {
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^ (x >> 16)
+}
+
+#[inline(always)]
+fn lattice(seed: u32, x: i32, y: i32, z: i32) -> f32 {
+    let h = hash32(
+        seed ^ hash32((x as u32).wrapping_mul(0x8da6_b343) ^ hash32(
+            (y as u32).wrapping_mul(0xd816_3841) ^ (z as u32).wrapping_mul(0xcb1a_b31f),
+        )),
+    );
+    (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+}
+
+/// Value noise in [0, 1) with smoothstep interpolation, `octaves` octaves (amplitude ½ each).
+fn value_noise(p: Vec3, seed: u32, octaves: u32) -> f32 {
+    let mut sum = 0.0;
+    let mut amp = 1.0;
+    let mut norm = 0.0;
+    let mut q = p;
+    for o in 0..octaves {
+        let s = seed.wrapping_add(o.wrapping_mul(0x9e37_79b9));
+        let f = q.floor();
+        let d = q - f;
+        let w = d * d * (Vec3::splat(3.0) - 2.0 * d);
+        let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
+        let c = |dx, dy, dz| lattice(s, x + dx, y + dy, z + dz);
+        let x00 = c(0, 0, 0) + (c(1, 0, 0) - c(0, 0, 0)) * w.x;
+        let x10 = c(0, 1, 0) + (c(1, 1, 0) - c(0, 1, 0)) * w.x;
+        let x01 = c(0, 0, 1) + (c(1, 0, 1) - c(0, 0, 1)) * w.x;
+        let x11 = c(0, 1, 1) + (c(1, 1, 1) - c(0, 1, 1)) * w.x;
+        let y0 = x00 + (x10 - x00) * w.y;
+        let y1 = x01 + (x11 - x01) * w.y;
+        sum += amp * (y0 + (y1 - y0) * w.z);
+        norm += amp;
+        amp *= 0.5;
+        q *= 2.0;
+    }
+    sum / norm
+}
+
+fn rgb_to_hsv(c: Vec3) -> (f32, f32, f32) {
+    let max = c.max_element();
+    let min = c.min_element();
+    let d = max - min;
+    let h = if d <= 0.0 {
+        0.0
+    } else if max == c.x {
+        ((c.y - c.z) / d).rem_euclid(6.0)
+    } else if max == c.y {
+        (c.z - c.x) / d + 2.0
+    } else {
+        (c.x - c.y) / d + 4.0
+    };
+    let s = if max > 0.0 { d / max } else { 0.0 };
+    (h / 6.0, s, max)
+}
+
+fn hsv_to_rgb(h: f32, s: f32, v: f32) -> Vec3 {
+    let h6 = h.rem_euclid(1.0) * 6.0;
+    let c = v * s;
+    let x = c * (1.0 - ((h6 % 2.0) - 1.0).abs());
+    let m = v - c;
+    let (r, g, b) = match h6 as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    Vec3::new(r + m, g + m, b + m)
+}
+
+/// Runs one op. `textures` is indexed by `Op::Texture::tex`.
+#[inline(always)]
+fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture>]) {
+    match *op {
+        Op::Info { dst } => {
+            regs[dst as usize] = splat(ctx.t);
+            regs[dst as usize + 1] = splat(ctx.root_uv.x);
+            regs[dst as usize + 2] = splat(ctx.root_uv.y);
+        }
+        Op::Gradient {
+            dst,
+            root,
+            tip,
+            start,
+            end,
+            smooth,
+        } => {
+            let (a, b) = (start.get(regs).x, end.get(regs).x);
+            let mut s = if b != a {
+                ((ctx.t - a) / (b - a)).clamp(0.0, 1.0)
+            } else if ctx.t >= a {
+                1.0
+            } else {
+                0.0
+            };
+            if smooth {
+                s = s * s * (3.0 - 2.0 * s);
+            }
+            regs[dst as usize] = lerp(root.get(regs), tip.get(regs), splat(s));
+        }
+        Op::StrandRandom {
+            dst,
+            seed,
+            min,
+            max,
+            cmin,
+            cmax,
+        } => {
+            let u = splat(unit_random(ctx.strand, seed, STREAM_STRAND_RANDOM));
+            regs[dst as usize] = lerp(min.get(regs), max.get(regs), u);
+            regs[dst as usize + 1] = lerp(cmin.get(regs), cmax.get(regs), u);
+        }
+        Op::Texture { dst, tex, wrap } => {
+            let c = textures[tex as usize].sample(ctx.root_uv.x, ctx.root_uv.y, wrap);
+            regs[dst as usize] = c;
+            regs[dst as usize + 1] = splat(c.x);
+        }
+        Op::Noise {
+            dst,
+            seed,
+            octaves,
+            freq,
+            scalp_freq,
+            min,
+            max,
+        } => {
+            let (f, sf) = (freq.get(regs).x, scalp_freq.get(regs).x);
+            let p = Vec3::new(ctx.t * f, ctx.root_uv.x * sf, ctx.root_uv.y * sf);
+            let n = value_noise(p, seed, octaves);
+            regs[dst as usize] = lerp(min.get(regs), max.get(regs), splat(n));
+        }
+        Op::Mix { dst, a, b, f } => {
+            regs[dst as usize] = lerp(a.get(regs), b.get(regs), splat(f.get(regs).x));
+        }
+        Op::Math { dst, op, a, b, c } => {
+            let (a, b) = (a.get(regs), b.get(regs));
+            regs[dst as usize] = match op {
+                MathOp::Add => a + b,
+                MathOp::Subtract => a - b,
+                MathOp::Multiply => a * b,
+                MathOp::Divide => Vec3::select(b.cmpeq(Vec3::ZERO), Vec3::ZERO, a / b),
+                MathOp::Power => {
+                    let a = a.max(Vec3::ZERO);
+                    Vec3::new(a.x.powf(b.x), a.y.powf(b.y), a.z.powf(b.z))
+                }
+                MathOp::Min => a.min(b),
+                MathOp::Max => a.max(b),
+                MathOp::Clamp => a.max(b).min(c.get(regs)),
+            };
+        }
+        Op::Remap {
+            dst,
+            v,
+            from_min,
+            from_max,
+            to_min,
+            to_max,
+            clamp,
+        } => {
+            let (lo, hi) = (from_min.get(regs).x, from_max.get(regs).x);
+            let span = hi - lo;
+            let mut s = if span != 0.0 {
+                (v.get(regs) - splat(lo)) / span
+            } else {
+                Vec3::select(v.get(regs).cmpge(splat(lo)), Vec3::ONE, Vec3::ZERO)
+            };
+            if clamp {
+                s = s.clamp(Vec3::ZERO, Vec3::ONE);
+            }
+            regs[dst as usize] = lerp(to_min.get(regs), to_max.get(regs), s);
+        }
+        Op::Hsv { dst, c, h, s, v } => {
+            let (hh, ss, vv) = rgb_to_hsv(c.get(regs).max(Vec3::ZERO));
+            regs[dst as usize] = hsv_to_rgb(
+                hh + h.get(regs).x / 360.0,
+                (ss * s.get(regs).x).clamp(0.0, 1.0),
+                vv * v.get(regs).x,
+            );
+        }
+        Op::GlintNoise {
+            dst,
+            seed,
+            amin,
+            amax,
+            intensity,
+            jitter,
+        } => {
+            let (lo, hi) = (amin.get(regs).x, amax.get(regs).x);
+            let u = unit_random(ctx.strand, seed, STREAM_GLINT_ANGLE);
+            let a = lo + (hi - lo) * u;
+            let a = (a / GLINT_ANGLE_STEP_DEG).round() * GLINT_ANGLE_STEP_DEG;
+            let k = unit_random(ctx.strand, seed, STREAM_GLINT_INTENSITY);
+            let j = jitter.get(regs).x;
+            regs[dst as usize] = splat(a);
+            regs[dst as usize + 1] =
+                splat(intensity.get(regs).x * (1.0 + j * (2.0 * k - 1.0)).max(0.0));
+        }
+        Op::SigmaMelanin { dst, eu, pheo } => {
+            regs[dst as usize] = sigma_a_from_concentration(eu.get(regs).x, pheo.get(regs).x);
+        }
+        Op::SigmaColor { dst, color, beta_n } => {
+            let c = color.get(regs).clamp(Vec3::splat(1e-4), Vec3::ONE);
+            regs[dst as usize] = sigma_a_from_reflectance(c, beta_n.get(regs).x);
+        }
+    }
+}
+
+/// Which lobe set a field belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Set {
+    Single,
+    Multiple,
+}
+
+/// A scalar or color slot of the material that a varying input writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Field {
+    Color(Set, LobeKind),
+    Intensity(Set, LobeKind),
+    Shift(Set, LobeKind),
+    Width(Set, LobeKind),
+    AzimuthalWidth(Set, LobeKind),
+    AngleMin(Set),
+    AngleMax(Set),
+    Seed(Set),
+    ForwardColor,
+    ForwardIntensity,
+    BackColor,
+    BackIntensity,
+    BackShift,
+    BackWidth,
+    DF,
+    DB,
+    SigmaA,
+    Eta,
+    BetaM,
+    BetaN,
+    Alpha,
+}
+
+fn lobes_of(m: &mut Material, set: Set) -> Option<&mut AfcParams> {
+    match (m, set) {
+        (Material::Afc(a), Set::Single) => Some(&mut a.single),
+        (Material::Afc(a), Set::Multiple) => a.multiple.as_mut().map(|mp| &mut mp.lobes),
+        _ => None,
+    }
+}
+
+fn multiple_of(m: &mut Material) -> Option<&mut MultipleParams> {
+    match m {
+        Material::Afc(a) => a.multiple.as_mut(),
+        Material::Physical { multiple, .. } => multiple.as_mut(),
+    }
+}
+
+/// Writes `v` (a splatted float or a color) into field `f` of `m`.
+#[inline]
+fn write_field(m: &mut Material, f: Field, v: Vec3) {
+    use Field::*;
+    match f {
+        Color(set, k) | Intensity(set, k) | Shift(set, k) | Width(set, k)
+        | AzimuthalWidth(set, k) => {
+            let Some(p) = lobes_of(m, set) else { return };
+            let x = v.x;
+            match (f, k) {
+                (Color(..), LobeKind::R) => p.r.color = v,
+                (Color(..), LobeKind::Tt) => p.tt.color = v,
+                (Color(..), LobeKind::Trt) => p.trt.color = v,
+                (Color(..), LobeKind::Glints) => p.glints.color = Some(v),
+                (Intensity(..), LobeKind::R) => p.r.intensity = x,
+                (Intensity(..), LobeKind::Tt) => p.tt.intensity = x,
+                (Intensity(..), LobeKind::Trt) => p.trt.intensity = x,
+                (Intensity(..), LobeKind::Glints) => p.glints.intensity = x,
+                (Shift(..), LobeKind::R) => p.r.shift = x,
+                (Shift(..), LobeKind::Tt) => p.tt.shift = x,
+                (Shift(..), _) => p.trt.shift = x,
+                (Width(..), LobeKind::R) => p.r.width = x,
+                (Width(..), LobeKind::Tt) => p.tt.width = x,
+                (Width(..), _) => p.trt.width = x,
+                (AzimuthalWidth(..), LobeKind::Glints) => p.glints.azimuthal_width = x,
+                (AzimuthalWidth(..), _) => p.tt.azimuthal_width = x,
+                _ => {}
+            }
+        }
+        AngleMin(set) => {
+            if let Some(p) = lobes_of(m, set) {
+                p.glints.angle_min = v.x;
+            }
+        }
+        AngleMax(set) => {
+            if let Some(p) = lobes_of(m, set) {
+                p.glints.angle_max = v.x;
+            }
+        }
+        Seed(set) => {
+            if let Some(p) = lobes_of(m, set) {
+                p.seed = v.x as u32;
+            }
+        }
+        ForwardColor | ForwardIntensity | BackColor | BackIntensity | BackShift | BackWidth
+        | DF | DB => {
+            let Some(mp) = multiple_of(m) else { return };
+            match f {
+                ForwardColor => mp.forward_color = v,
+                ForwardIntensity => mp.forward_intensity = v.x,
+                BackColor => mp.back_color = v,
+                BackIntensity => mp.back_intensity = v.x,
+                BackShift => mp.back_shift_deg = v.x,
+                BackWidth => mp.back_width_deg = v.x,
+                DF => mp.d_f = v.x,
+                _ => mp.d_b = v.x,
+            }
+        }
+        SigmaA | Eta | BetaM | BetaN | Alpha => {
+            let Material::Physical { params, .. } = m else {
+                return;
+            };
+            match f {
+                SigmaA => params.sigma_a = v,
+                Eta => params.eta = v.x,
+                BetaM => params.beta_m = v.x,
+                BetaN => params.beta_n = v.x,
+                _ => params.alpha_deg = v.x,
+            }
+        }
+    }
+}
+
+/// A varying input: register `reg` written into `field`, clamped to the input's hard range
+/// (maps may compute anything); non-finite values fall back to the default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Patch {
+    field: Field,
+    reg: u16,
+    lo: f32,
+    hi: f32,
+    fallback: Vec3,
+}
+
+impl Patch {
+    #[inline(always)]
+    fn value(&self, regs: &[Vec3]) -> Vec3 {
+        let v = regs[self.reg as usize];
+        let c = v.clamp(Vec3::splat(self.lo), Vec3::splat(self.hi));
+        Vec3::select(v.is_finite_mask(), c, self.fallback)
+    }
+}
+
+/// How a material input varies over the hair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variation {
+    /// The same everywhere (folded at compile time).
+    Constant,
+    /// Per strand (strand id or root UV).
+    PerStrand,
+    /// Per shading point (along the strand).
+    PerPoint,
+}
+
+/// One input of the compiled material, for summaries and UIs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialInput {
+    /// Field path, e.g. `trt.color`, `multiple.back_intensity`, `physical.sigma_a`.
+    pub field: String,
+    /// Node id and input that set it (`None`: an unset default).
+    pub source: Option<(String, String)>,
+    /// How it varies.
+    pub variation: Variation,
+    /// The constant value (splatted for numbers) when constant.
+    pub value: Option<Vec3>,
+}
+
+/// Dependency flags of a value on the shading context.
+const DEP_STRAND: u8 = 1;
+const DEP_POINT: u8 = 2;
+
+fn variation(flags: u8) -> Variation {
+    if flags & DEP_POINT != 0 {
+        Variation::PerPoint
+    } else if flags != 0 {
+        Variation::PerStrand
+    } else {
+        Variation::Constant
+    }
+}
+
+/// Registers kept on the stack when the program fits (the common case).
+const STACK_REGS: usize = 32;
+
+/// A compiled material graph: a constant-folded template and the per-point program.
+#[derive(Clone, Debug)]
+pub struct CompiledMaterial {
+    name: String,
+    template: Material,
+    ops: Vec<Op>,
+    patches: Vec<Patch>,
+    /// With linked coupling the multiple-scattering lobes mirror the single set per point.
+    mirror_lobes: bool,
+    textures: Vec<Arc<Texture>>,
+    registers: usize,
+    inputs: Vec<MaterialInput>,
+    node_count: usize,
+    used_nodes: usize,
+    output: String,
+}
+
+impl CompiledMaterial {
+    /// Whether the material is the same at every shading point.
+    pub fn is_constant(&self) -> bool {
+        self.ops.is_empty() && self.patches.is_empty()
+    }
+
+    /// The material at a shading point: the template with the varying inputs written in.
+    #[inline]
+    pub fn material_at(&self, ctx: &ShadingContext) -> Material {
+        let mut m = self.template;
+        if self.is_constant() {
+            return m;
+        }
+        if self.registers <= STACK_REGS {
+            let mut regs = [Vec3::ZERO; STACK_REGS];
+            self.eval_into(ctx, &mut regs, &mut m);
+        } else {
+            let mut regs = vec![Vec3::ZERO; self.registers];
+            self.eval_into(ctx, &mut regs, &mut m);
+        }
+        m
+    }
+
+    #[inline(always)]
+    fn eval_into(&self, ctx: &ShadingContext, regs: &mut [Vec3], m: &mut Material) {
+        for op in &self.ops {
+            run(op, regs, ctx, &self.textures);
+        }
+        for p in &self.patches {
+            write_field(m, p.field, p.value(regs));
+        }
+        if self.mirror_lobes {
+            if let Material::Afc(AfcMaterial {
+                single,
+                multiple: Some(mp),
+            }) = m
+            {
+                mp.lobes = *single;
+            }
+        }
+    }
+
+    /// The material when it is constant.
+    pub fn constant_material(&self) -> Option<&Material> {
+        self.is_constant().then_some(&self.template)
+    }
+
+    /// The material with every varying input at its value for `ctx = default` replaced by
+    /// nothing: the constant-folded template (varying fields hold their node defaults).
+    pub fn template(&self) -> &Material {
+        &self.template
+    }
+
+    /// The material's inputs with their variation and source (what `summary` prints).
+    pub fn inputs(&self) -> &[MaterialInput] {
+        &self.inputs
+    }
+
+    /// Number of instructions in the per-point program.
+    pub fn program_len(&self) -> usize {
+        self.ops.len() + self.patches.len()
+    }
+
+    /// A human summary for `tress check`: nodes, output, and which inputs are constant and
+    /// which vary per strand or per point (and from which node).
+    pub fn summary(&self) -> String {
+        let mut s = String::new();
+        let kind = match &self.template {
+            Material::Afc(a) if a.multiple.is_some() => "AFC, single + multiple scattering",
+            Material::Afc(_) => "AFC, single scattering only",
+            Material::Physical {
+                multiple: Some(_), ..
+            } => "physical, single + multiple scattering",
+            Material::Physical { .. } => "physical, single scattering only",
+        };
+        let _ = writeln!(
+            s,
+            "material \"{}\": {} nodes ({} used), output '{}' ({kind})",
+            self.name, self.node_count, self.used_nodes, self.output
+        );
+        let varying: Vec<&MaterialInput> = self
+            .inputs
+            .iter()
+            .filter(|i| i.variation != Variation::Constant)
+            .collect();
+        let constant: Vec<&MaterialInput> = self
+            .inputs
+            .iter()
+            .filter(|i| i.variation == Variation::Constant)
+            .collect();
+        if varying.is_empty() {
+            let _ = writeln!(s, "constant: the material is the same at every point");
+        } else {
+            let _ = writeln!(
+                s,
+                "varying inputs ({}; per-point program of {} steps):",
+                varying.len(),
+                self.program_len()
+            );
+            for i in &varying {
+                let how = match i.variation {
+                    Variation::PerPoint => "per point",
+                    _ => "per strand",
+                };
+                let src = i
+                    .source
+                    .as_ref()
+                    .map(|(n, inp)| format!(" (from node '{n}', input '{inp}')"))
+                    .unwrap_or_default();
+                let _ = writeln!(s, "  {:<28} varies {how}{src}", i.field);
+            }
+        }
+        let _ = writeln!(s, "constant inputs ({}):", constant.len());
+        for i in &constant {
+            let v = i.value.unwrap_or(Vec3::ZERO);
+            let val = if v.x == v.y && v.y == v.z {
+                format!("{}", v.x)
+            } else {
+                format!("[{}, {}, {}]", v.x, v.y, v.z)
+            };
+            let _ = writeln!(s, "  {:<28} = {val}", i.field);
+        }
+        s
+    }
+}
+
+/// Compiles a document: validates it (every error at once), then folds constants and builds
+/// the per-point program. Texture paths are relative to `base_dir`.
+pub fn compile(doc: &Document, base_dir: &Path) -> Result<CompiledMaterial, Diagnostics> {
+    let (diags, analysis) = analyze(doc, base_dir);
+    if !diags.is_empty() {
+        return Err(diags);
+    }
+    let Some(out) = analysis.output else {
+        return Err(Diagnostic::global("no output node").into());
+    };
+    Compiler::new(&analysis).build(out)
+}
+
+/// Loads, validates and compiles a graph file; diagnostics carry the file name and the line
+/// and column of the node / input concerned.
+pub fn compile_file(path: &Path) -> Result<CompiledMaterial, Diagnostics> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        Diagnostics::from(Diagnostic::global(format!("cannot read the file: {e}")))
+            .with_origin(&origin)
+    })?;
+    let doc = crate::doc::load_str(&text, &origin)?;
+    let base = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    compile(&doc, base).map_err(|d| d.with_origin(&origin).locate_in(&text))
+}
+
+struct Compiler<'a, 'd> {
+    an: &'a Analysis<'d>,
+    /// Per node: the Src of each output (None: not yet compiled or not a map).
+    outs: Vec<Option<Vec<(Src, u8)>>>,
+    ops: Vec<Op>,
+    reg_count: usize,
+    textures: Vec<Arc<Texture>>,
+    patches: Vec<Patch>,
+    inputs: Vec<MaterialInput>,
+    used: Vec<bool>,
+}
+
+impl<'a, 'd> Compiler<'a, 'd> {
+    fn new(an: &'a Analysis<'d>) -> Self {
+        let n = an.doc.nodes.len();
+        Compiler {
+            an,
+            outs: vec![None; n],
+            ops: Vec::new(),
+            reg_count: 0,
+            textures: Vec::new(),
+            patches: Vec::new(),
+            inputs: Vec::new(),
+            used: vec![false; n],
+        }
+    }
+
+    fn node(&self, i: usize) -> &'d NodeDoc {
+        &self.an.doc.nodes[i]
+    }
+
+    fn ty(&self, i: usize) -> &'static NodeType {
+        // Validation guarantees every node has a known type before compiling.
+        self.an.types[i].unwrap_or(&crate::registry::node_types()[0])
+    }
+
+    /// The value of a numeric input: its link's output, its literal, or its default.
+    fn src(&mut self, i: usize, name: &str) -> (Src, u8) {
+        let t = self.ty(i);
+        let Some(def) = t.input(name) else {
+            return (Src::Const(Vec3::ZERO), 0);
+        };
+        if let Some(l) = self.an.links[i].get(name).copied() {
+            self.compile_node(l.node);
+            if let Some(outs) = &self.outs[l.node] {
+                return outs[l.output];
+            }
+            return (Src::Const(Vec3::ZERO), 0);
+        }
+        (Src::Const(literal_vec(self.node(i), def)), 0)
+    }
+
+    fn enum_input(&self, i: usize, name: &str) -> String {
+        let def = self.ty(i).input(name);
+        match (self.node(i).inputs.get(name), def.map(|d| d.default)) {
+            (Some(InputValue::Enum(s)), _) => s.clone(),
+            (_, Some(DefaultValue::Enum(e))) => e.to_string(),
+            _ => String::new(),
+        }
+    }
+
+    fn bool_input(&self, i: usize, name: &str) -> bool {
+        let def = self.ty(i).input(name);
+        match (self.node(i).inputs.get(name), def.map(|d| d.default)) {
+            (Some(InputValue::Bool(b)), _) => *b,
+            (_, Some(DefaultValue::Bool(b))) => b,
+            _ => false,
+        }
+    }
+
+    /// A literal-only whole number (seeds, octaves): links are evaluated at compile time only
+    /// when constant; a varying seed would make the hash stream itself vary.
+    fn uint_input(&mut self, i: usize, name: &str) -> u32 {
+        let (s, _) = self.src(i, name);
+        match s {
+            Src::Const(v) => v.x.max(0.0) as u32,
+            Src::Reg(_) => 0,
+        }
+    }
+
+    /// Compiles map node `i` (once), folding it when nothing it reads varies.
+    fn compile_node(&mut self, i: usize) {
+        if self.outs[i].is_some() {
+            return;
+        }
+        self.used[i] = true;
+        let t = self.ty(i);
+        let mut deps = 0u8;
+        macro_rules! get {
+            ($c:expr, $name:expr) => {{
+                let (s, f) = $c.src(i, $name);
+                deps |= f;
+                s
+            }};
+        }
+        let dst = 0u16; // rebased by `emit`
+        let op = match t.name {
+            "color" | "float" => {
+                let (s, f) = self.src(i, "value");
+                self.outs[i] = Some(vec![(s, f)]);
+                return;
+            }
+            "strand_info" => {
+                deps |= DEP_POINT | DEP_STRAND;
+                Op::Info { dst }
+            }
+            "strand_gradient" => {
+                deps |= DEP_POINT;
+                Op::Gradient {
+                    dst,
+                    root: get!(self, "root"),
+                    tip: get!(self, "tip"),
+                    start: get!(self, "start"),
+                    end: get!(self, "end"),
+                    smooth: self.enum_input(i, "interpolation") == "smooth",
+                }
+            }
+            "strand_random" => {
+                deps |= DEP_STRAND;
+                Op::StrandRandom {
+                    dst,
+                    seed: self.uint_input(i, "seed"),
+                    min: get!(self, "min"),
+                    max: get!(self, "max"),
+                    cmin: get!(self, "color_min"),
+                    cmax: get!(self, "color_max"),
+                }
+            }
+            "texture" => {
+                deps |= DEP_STRAND;
+                let tex = match self.an.textures.get(&i) {
+                    Some(t) => {
+                        self.textures.push(Arc::clone(t));
+                        (self.textures.len() - 1) as u16
+                    }
+                    None => 0,
+                };
+                Op::Texture {
+                    dst,
+                    tex,
+                    wrap: Wrap::from_name(&self.enum_input(i, "wrap")).unwrap_or(Wrap::Repeat),
+                }
+            }
+            "noise" => {
+                deps |= DEP_POINT | DEP_STRAND;
+                Op::Noise {
+                    dst,
+                    seed: self.uint_input(i, "seed"),
+                    octaves: self.uint_input(i, "octaves").clamp(1, 8),
+                    freq: get!(self, "frequency"),
+                    scalp_freq: get!(self, "scalp_frequency"),
+                    min: get!(self, "min"),
+                    max: get!(self, "max"),
+                }
+            }
+            "mix" => Op::Mix {
+                dst,
+                a: get!(self, "a"),
+                b: get!(self, "b"),
+                f: get!(self, "factor"),
+            },
+            "math" => Op::Math {
+                dst,
+                op: MathOp::from_name(&self.enum_input(i, "operation")),
+                a: get!(self, "a"),
+                b: get!(self, "b"),
+                c: get!(self, "c"),
+            },
+            "remap" => Op::Remap {
+                dst,
+                v: get!(self, "value"),
+                from_min: get!(self, "from_min"),
+                from_max: get!(self, "from_max"),
+                to_min: get!(self, "to_min"),
+                to_max: get!(self, "to_max"),
+                clamp: self.bool_input(i, "clamp"),
+            },
+            "hsv_adjust" => Op::Hsv {
+                dst,
+                c: get!(self, "color"),
+                h: get!(self, "hue"),
+                s: get!(self, "saturation"),
+                v: get!(self, "value"),
+            },
+            "glint_noise" => {
+                deps |= DEP_STRAND;
+                Op::GlintNoise {
+                    dst,
+                    seed: self.uint_input(i, "seed"),
+                    amin: get!(self, "angle_min"),
+                    amax: get!(self, "angle_max"),
+                    intensity: get!(self, "intensity"),
+                    jitter: get!(self, "jitter"),
+                }
+            }
+            // Structural nodes (lobes, dual, coupling, outputs) are read by `build`.
+            _ => {
+                self.outs[i] = Some(vec![(Src::Const(Vec3::ZERO), 0); t.outputs.len().max(1)]);
+                return;
+            }
+        };
+        let n_out = if t.name == "strand_info" { 3 } else { t.outputs.len() };
+        let outs = self.emit(op, n_out, deps);
+        self.outs[i] = Some(outs);
+    }
+
+    /// Folds `op` when it depends on nothing, else appends it to the program with fresh
+    /// registers. Returns the Src of each of its `n_out` outputs.
+    fn emit(&mut self, op: Op, n_out: usize, deps: u8) -> Vec<(Src, u8)> {
+        if deps == 0 {
+            let mut regs = [Vec3::ZERO; 4];
+            run(&op, &mut regs, &ShadingContext::default(), &self.textures);
+            return (0..n_out).map(|k| (Src::Const(regs[k]), 0)).collect();
+        }
+        let base = self.reg_count as u16;
+        self.reg_count += n_out;
+        self.ops.push(rebase(op, base));
+        (0..n_out).map(|k| (Src::Reg(base + k as u16), deps)).collect()
+    }
+
+    /// Sets `field` from input `name` of node `i`: constants go into the template, varying
+    /// values become patches.
+    fn assign(&mut self, m: &mut Material, label: &str, field: Field, i: usize, name: &str) {
+        let t = self.ty(i);
+        let Some(def) = t.input(name) else { return };
+        let given = self.node(i).inputs.contains_key(name);
+        let (src, deps) = self.src(i, name);
+        let source = Some((self.node(i).id.clone(), name.to_string()));
+        match src {
+            Src::Const(v) => {
+                write_field(m, field, v);
+                self.inputs.push(MaterialInput {
+                    field: label.to_string(),
+                    source: if given { source } else { None },
+                    variation: Variation::Constant,
+                    value: Some(v),
+                });
+            }
+            Src::Reg(reg) => {
+                let (lo, hi) = def.hard_range;
+                self.patches.push(Patch {
+                    field,
+                    reg,
+                    lo: lo as f32,
+                    hi: hi as f32,
+                    fallback: default_vec(def),
+                });
+                self.inputs.push(MaterialInput {
+                    field: label.to_string(),
+                    source,
+                    variation: variation(deps),
+                    value: None,
+                });
+            }
+        }
+    }
+
+    /// Fills lobe `kind` of `set` from lobe node `node`, or turns it off when unconnected.
+    fn lobe(&mut self, m: &mut Material, set: Set, kind: LobeKind, node: Option<usize>) {
+        let prefix = match set {
+            Set::Single => "",
+            Set::Multiple => "multiple.lobes.",
+        };
+        let key = match kind {
+            LobeKind::R => "r",
+            LobeKind::Tt => "tt",
+            LobeKind::Trt => "trt",
+            LobeKind::Glints => "glints",
+        };
+        let Some(n) = node else {
+            // An unconnected lobe is off; its other controls keep their defaults.
+            write_field(m, Field::Intensity(set, kind), Vec3::ZERO);
+            self.inputs.push(MaterialInput {
+                field: format!("{prefix}{key}.intensity"),
+                source: None,
+                variation: Variation::Constant,
+                value: Some(Vec3::ZERO),
+            });
+            return;
+        };
+        self.used[n] = true;
+        let l = |f: &str| format!("{prefix}{key}.{f}");
+        if kind != LobeKind::Glints || self.node(n).inputs.contains_key("color") {
+            self.assign(m, &l("color"), Field::Color(set, kind), n, "color");
+        }
+        self.assign(m, &l("intensity"), Field::Intensity(set, kind), n, "intensity");
+        match kind {
+            LobeKind::Glints => {
+                self.assign(m, &l("azimuthal_width"), Field::AzimuthalWidth(set, kind), n, "azimuthal_width");
+                self.assign(m, &l("angle_min"), Field::AngleMin(set), n, "angle_min");
+                self.assign(m, &l("angle_max"), Field::AngleMax(set), n, "angle_max");
+                self.assign(m, &format!("{prefix}seed"), Field::Seed(set), n, "seed");
+            }
+            _ => {
+                self.assign(m, &l("shift"), Field::Shift(set, kind), n, "shift");
+                self.assign(m, &l("width"), Field::Width(set, kind), n, "width");
+                if kind == LobeKind::Tt {
+                    self.assign(m, &l("azimuthal_width"), Field::AzimuthalWidth(set, kind), n, "azimuthal_width");
+                }
+            }
+        }
+    }
+
+    fn dual(&mut self, m: &mut Material, d: usize) {
+        self.used[d] = true;
+        let fields = [
+            ("forward_color", Field::ForwardColor),
+            ("forward_intensity", Field::ForwardIntensity),
+            ("back_color", Field::BackColor),
+            ("back_intensity", Field::BackIntensity),
+            ("back_shift", Field::BackShift),
+            ("back_width", Field::BackWidth),
+            ("d_f", Field::DF),
+            ("d_b", Field::DB),
+        ];
+        for (name, f) in fields {
+            self.assign(m, &format!("multiple.{name}"), f, d, name);
+        }
+        let norm = match self.enum_input(d, "normalization").as_str() {
+            "unit" => Normalization::Unit,
+            _ => Normalization::Bound,
+        };
+        if let Some(mp) = multiple_of(m) {
+            mp.normalization = norm;
+        }
+    }
+
+    fn link_of(&self, i: usize, name: &str) -> Option<usize> {
+        self.an.links[i].get(name).map(|l| l.node)
+    }
+
+    fn build(mut self, out: usize) -> Result<CompiledMaterial, Diagnostics> {
+        self.used[out] = true;
+        let t = self.ty(out);
+        let mut mirror_lobes = false;
+        let mut m = if t.name == "physical_hair" {
+            let multiple = self.link_of(out, "multiple").map(|_| MultipleParams::default());
+            let mut m = Material::Physical {
+                params: PhysicalParams::default(),
+                multiple,
+            };
+            self.physical(&mut m, out);
+            if let Some(d) = self.link_of(out, "multiple") {
+                self.dual(&mut m, d);
+            }
+            m
+        } else {
+            let multiple = self.link_of(out, "multiple").map(|_| MultipleParams::default());
+            let mut m = Material::Afc(AfcMaterial {
+                single: AfcParams::default(),
+                multiple,
+            });
+            let kinds = [
+                ("r", LobeKind::R),
+                ("tt", LobeKind::Tt),
+                ("trt", LobeKind::Trt),
+                ("glints", LobeKind::Glints),
+            ];
+            for (name, kind) in kinds {
+                let n = self.link_of(out, name);
+                self.lobe(&mut m, Set::Single, kind, n);
+            }
+            if let Some(d) = self.link_of(out, "multiple") {
+                self.dual(&mut m, d);
+                let coupling = self.link_of(out, "coupling");
+                let linked = coupling.is_none_or(|c| self.bool_input(c, "linked"));
+                if let Some(c) = coupling {
+                    self.used[c] = true;
+                }
+                if linked {
+                    mirror_lobes = self.patches.iter().any(|p| {
+                        matches!(
+                            p.field,
+                            Field::Color(Set::Single, _)
+                                | Field::Intensity(Set::Single, _)
+                                | Field::Shift(Set::Single, _)
+                                | Field::Width(Set::Single, _)
+                                | Field::AzimuthalWidth(Set::Single, _)
+                                | Field::AngleMin(Set::Single)
+                                | Field::AngleMax(Set::Single)
+                                | Field::Seed(Set::Single)
+                        )
+                    });
+                    if let Material::Afc(AfcMaterial {
+                        single,
+                        multiple: Some(mp),
+                    }) = &mut m
+                    {
+                        mp.linked = true;
+                        mp.lobes = *single;
+                    }
+                } else if let Some(c) = coupling {
+                    if let Some(mp) = multiple_of(&mut m) {
+                        mp.linked = false;
+                    }
+                    for (name, kind) in kinds {
+                        // An unconnected coupling lobe mirrors the single-scattering one.
+                        let n = self.link_of(c, name).or(self.link_of(out, name));
+                        self.lobe(&mut m, Set::Multiple, kind, n);
+                    }
+                    let seed_src = self.link_of(c, "glints").or(self.link_of(out, "glints"));
+                    if seed_src.is_none() {
+                        if let Some(p) = lobes_of(&mut m, Set::Multiple) {
+                            p.seed = 0;
+                        }
+                    }
+                }
+            }
+            m
+        };
+        // A constant material must validate like a parameter file would (hard ranges make
+        // this hold; keep the check as the last line of defense against NaN).
+        let check = match &m {
+            Material::Afc(a) => a.validate(),
+            Material::Physical { params, multiple } => params
+                .validate()
+                .and_then(|_| multiple.as_ref().map_or(Ok(()), MultipleParams::validate)),
+        };
+        if let Err(e) = check {
+            return Err(Diagnostic::at(
+                &self.node(out).id,
+                None,
+                format!("the compiled material is invalid: {e}"),
+            )
+            .into());
+        }
+        if let Material::Afc(AfcMaterial {
+            multiple: Some(mp),
+            single,
+        }) = &mut m
+        {
+            if mp.linked {
+                mp.lobes = *single;
+            }
+        }
+        let used_nodes = self.used.iter().filter(|&&u| u).count();
+        Ok(CompiledMaterial {
+            name: self.an.doc.name.clone(),
+            template: m,
+            ops: self.ops,
+            patches: self.patches,
+            mirror_lobes,
+            textures: self.textures,
+            registers: self.reg_count,
+            inputs: self.inputs,
+            node_count: self.an.doc.nodes.len(),
+            used_nodes,
+            output: self.an.doc.nodes[out].id.clone(),
+        })
+    }
+
+    fn physical(&mut self, m: &mut Material, p: usize) {
+        let given = |k: &str| self.node(p).inputs.contains_key(k);
+        let (sigma_given, color_given, melanin_given) = (
+            given("sigma_a"),
+            given("color"),
+            given("eumelanin") || given("pheomelanin"),
+        );
+        self.assign(m, "physical.eta", Field::Eta, p, "eta");
+        self.assign(m, "physical.beta_m", Field::BetaM, p, "beta_m");
+        self.assign(m, "physical.beta_n", Field::BetaN, p, "beta_n");
+        self.assign(m, "physical.alpha", Field::Alpha, p, "alpha");
+        if sigma_given {
+            self.assign(m, "physical.sigma_a", Field::SigmaA, p, "sigma_a");
+            return;
+        }
+        if !color_given && !melanin_given {
+            // The default brown: PhysicalParams::default()'s σ_a, unchanged.
+            self.inputs.push(MaterialInput {
+                field: "physical.sigma_a".into(),
+                source: None,
+                variation: Variation::Constant,
+                value: Some(PhysicalParams::default().sigma_a),
+            });
+            return;
+        }
+        let (op, deps, source) = if color_given {
+            let (color, f1) = self.src(p, "color");
+            let (beta_n, f2) = self.src(p, "beta_n");
+            (
+                Op::SigmaColor {
+                    dst: 0,
+                    color,
+                    beta_n,
+                },
+                f1 | f2,
+                "color",
+            )
+        } else {
+            let (eu, f1) = self.src(p, "eumelanin");
+            let (pheo, f2) = self.src(p, "pheomelanin");
+            (Op::SigmaMelanin { dst: 0, eu, pheo }, f1 | f2, "eumelanin")
+        };
+        let outs = self.emit(op, 1, deps);
+        let (src, deps) = outs[0];
+        let label = "physical.sigma_a".to_string();
+        let source = Some((self.node(p).id.clone(), source.to_string()));
+        match src {
+            Src::Const(v) => {
+                write_field(m, Field::SigmaA, v);
+                self.inputs.push(MaterialInput {
+                    field: label,
+                    source,
+                    variation: Variation::Constant,
+                    value: Some(v),
+                });
+            }
+            Src::Reg(reg) => {
+                self.patches.push(Patch {
+                    field: Field::SigmaA,
+                    reg,
+                    lo: 0.0,
+                    hi: f32::INFINITY,
+                    fallback: PhysicalParams::default().sigma_a,
+                });
+                self.inputs.push(MaterialInput {
+                    field: label,
+                    source,
+                    variation: variation(deps),
+                    value: None,
+                });
+            }
+        }
+    }
+}
+
+/// `op` with its destination register(s) starting at `base`.
+fn rebase(op: Op, base: u16) -> Op {
+    let mut op = op;
+    match &mut op {
+        Op::Info { dst }
+        | Op::Gradient { dst, .. }
+        | Op::StrandRandom { dst, .. }
+        | Op::Texture { dst, .. }
+        | Op::Noise { dst, .. }
+        | Op::Mix { dst, .. }
+        | Op::Math { dst, .. }
+        | Op::Remap { dst, .. }
+        | Op::Hsv { dst, .. }
+        | Op::GlintNoise { dst, .. }
+        | Op::SigmaMelanin { dst, .. }
+        | Op::SigmaColor { dst, .. } => *dst = base,
+    }
+    op
+}
+
+/// A literal input (or its default) as a register value: numbers splatted, f64 → f32 once.
+fn literal_vec(node: &NodeDoc, def: &InputDef) -> Vec3 {
+    match literal_or_default(node, def) {
+        Some(InputValue::Float(v)) => splat(v as f32),
+        Some(InputValue::Color(c)) => Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
+        Some(InputValue::Bool(b)) => splat(if b { 1.0 } else { 0.0 }),
+        _ => Vec3::ZERO,
+    }
+}
+
+fn default_vec(def: &InputDef) -> Vec3 {
+    match def.default {
+        DefaultValue::Float(v) => splat(v as f32),
+        DefaultValue::Color(c) => Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
+        _ => Vec3::ZERO,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hsv_round_trips() {
+        for c in [
+            Vec3::new(0.8, 0.3, 0.1),
+            Vec3::new(0.1, 0.9, 0.4),
+            Vec3::new(0.2, 0.3, 0.95),
+            Vec3::new(0.5, 0.5, 0.5),
+        ] {
+            let (h, s, v) = rgb_to_hsv(c);
+            let back = hsv_to_rgb(h, s, v);
+            assert!((back - c).abs().max_element() < 1e-5, "{c} -> {back}");
+        }
+        // A 120° hue rotation turns red into green.
+        let (h, s, v) = rgb_to_hsv(Vec3::new(1.0, 0.0, 0.0));
+        let g = hsv_to_rgb(h + 1.0 / 3.0, s, v);
+        assert!((g - Vec3::new(0.0, 1.0, 0.0)).abs().max_element() < 1e-5, "{g}");
+    }
+
+    #[test]
+    fn value_noise_is_deterministic_and_in_range() {
+        let mut seen_lo = 1.0f32;
+        let mut seen_hi = 0.0f32;
+        for k in 0..2000 {
+            let p = Vec3::new(k as f32 * 0.137, k as f32 * 0.071, 0.3);
+            let a = value_noise(p, 7, 3);
+            assert_eq!(a, value_noise(p, 7, 3));
+            assert!((0.0..1.0).contains(&a), "{a}");
+            seen_lo = seen_lo.min(a);
+            seen_hi = seen_hi.max(a);
+        }
+        assert!(seen_hi - seen_lo > 0.5, "noise barely varies: {seen_lo}..{seen_hi}");
+        assert_ne!(value_noise(Vec3::splat(0.5), 1, 1), value_noise(Vec3::splat(0.5), 2, 1));
+    }
+}
