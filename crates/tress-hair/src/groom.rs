@@ -220,7 +220,7 @@ impl Default for GroomParams {
             length: 25.0,
             length_variation: 0.2,
             gravity: 1.0,
-            clumping: 0.5,
+            clumping: 0.7,
             frizz: 0.15,
             stray_fraction: 0.01,
             root_radius: 0.004,
@@ -342,6 +342,10 @@ const HEAD_VOLUME: f32 = 1.2;
 const MIN_CLEARANCE: f32 = 0.03;
 /// Bending toward gravity per cm of length at gravity 1.
 const GRAVITY_PER_CM: f32 = 0.35;
+/// Steering toward the combed flow per cm of length while on the scalp.
+const FLOW_PER_CM: f32 = 0.6;
+/// Fraction of gravity friction cancels while a strand lies on the scalp.
+const FRICTION: f32 = 0.7;
 
 fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
     let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
@@ -375,10 +379,17 @@ fn root_dir(shape: HairShape, seed: u64, i: usize) -> Vec3 {
     }
 }
 
-/// The combing direction at a scalp point: away from a center part, backward and down.
+/// The combing direction at a point near the scalp (`d` is its unit-sphere direction): away from
+/// a center part over the top and front, backward around the sides (so the face stays clear),
+/// straight down at the back.
 fn comb(d: Vec3) -> Vec3 {
     let side = if d.x >= 0.0 { 1.0 } else { -1.0 };
-    Vec3::new(d.x * 1.2 + side * 0.25, -0.35, -0.55)
+    // The part only exists toward the front; at the back the flow is continuous across x = 0.
+    let part = side * 0.35 * smoothstep(-0.4, 0.2, d.z) * smoothstep(-0.2, 0.5, d.y);
+    let back = -0.9 * smoothstep(-0.6, 0.3, d.z);
+    // Over the forehead the flow climbs back over the head; downward only behind the temples.
+    let down = -0.5 + 0.8 * smoothstep(-0.1, 0.6, d.z);
+    Vec3::new(d.x * 0.8 + part, down, back)
 }
 
 /// Nearest-guide lookup over unit-sphere root directions, a uniform grid over [-1, 1]³.
@@ -387,7 +398,9 @@ struct GuideGrid {
     dirs: Vec<Vec3>,
 }
 
-const GRID: usize = 16;
+// Cells of 0.25: wider than the guides' spacing (~0.15), so the 27-cell search nearly always
+// settles it without the brute-force fallback.
+const GRID: usize = 8;
 
 impl GuideGrid {
     fn cell_of(d: Vec3) -> [usize; 3] {
@@ -438,9 +451,11 @@ struct StrandDraw {
     length: f32,
     stray: bool,
     stray_dir: Vec3,
+    /// Style phase: a jitter in [-0.5, 0.5) until [`shaped`] turns it into radians.
     phase: f32,
     amp_scale: f32,
     period_scale: f32,
+    /// Tilt of the wave plane out of the hair sheet: a jitter in [-0.5, 0.5) until [`shaped`].
     wave_angle: f32,
     lift: f32,
     layer: f32,
@@ -455,15 +470,30 @@ fn draw(p: &GroomParams, i: usize) -> (StrandDraw, Rng) {
         length,
         stray,
         stray_dir: r.unit_vec(),
-        phase: r.f32() * std::f32::consts::TAU,
+        phase: r.f32() - 0.5,
         amp_scale: 0.75 + 0.5 * r.f32(),
         period_scale: 0.85 + 0.3 * r.f32(),
-        wave_angle: r.f32() * std::f32::consts::TAU,
+        wave_angle: r.f32() - 0.5,
         lift: 0.25 + 0.3 * r.f32(),
         layer: HEAD_VOLUME * r.f32().powf(0.7),
         tilt: r.unit_vec(),
     };
     (d, r)
+}
+
+/// Strand `i`'s draw with its style phase and wave plane made final: waves follow a smooth
+/// phase field over the head (neighbouring clumps wave nearly in step, as combed hair does) plus
+/// a per-strand jitter; curls take a fully random phase.
+fn shaped(p: &GroomParams, root_d: Vec3, i: usize) -> (StrandDraw, Rng) {
+    let (mut sd, r) = draw(p, i);
+    let tau = std::f32::consts::TAU;
+    let field = tau * (0.9 * root_d.x + 0.6 * root_d.z + 0.4 * root_d.y);
+    sd.phase = match p.style {
+        Style::Curly => sd.phase * tau,
+        _ => field + sd.phase * 1.6,
+    };
+    sd.wave_angle *= 0.9;
+    (sd, r)
 }
 
 /// Grows strand `i`'s base path (gravity + collision) with its style displacement into `out`.
@@ -486,18 +516,37 @@ fn grow(p: &GroomParams, core: &Ellipsoid, root_d: Vec3, sd: &StrandDraw, out: &
         HairShape::Head => (normal * sd.lift + flow * (1.0 - sd.lift)).normalize(),
         HairShape::Ball => (normal + sd.tilt * 0.25).normalize(),
     };
-    let gravity = if sd.stray { p.gravity * 0.3 } else { p.gravity };
+    let gravity = if sd.stray { p.gravity * 0.6 } else { p.gravity };
     let bend = (gravity * GRAVITY_PER_CM * seg).min(4.0);
+    let steer = (FLOW_PER_CM * seg).min(4.0);
     let mut pos = root;
     out[0] = root;
     let mut arc = 0.0;
     for o in out.iter_mut().skip(1) {
-        dir = (dir - Vec3::Y * bend).try_normalize().unwrap_or(-Vec3::Y);
+        let margin = MIN_CLEARANCE + layer * smoothstep(0.0, 4.0, arc + seg);
+        // Near the scalp the strand follows the combed flow and friction holds it against
+        // gravity; once it leaves the head it hangs freely.
+        let contact = if p.shape == HairShape::Head {
+            let gap = core.level(pos) - core.level(core.push_out(pos, margin));
+            1.0 - smoothstep(0.0, 0.08, gap)
+        } else {
+            0.0
+        };
+        // Only an upward-facing scalp supports hair; under the head it falls away.
+        let n = core.normal(pos);
+        let contact = contact * smoothstep(-0.35, 0.35, n.y);
+        if contact > 0.0 {
+            let f = comb(((pos - core.center) / core.radii).normalize_or_zero());
+            if let Some(f) = (f - n * f.dot(n)).try_normalize() {
+                dir = (dir + f * (steer * contact)).normalize();
+            }
+        }
+        let g = bend * (1.0 - FRICTION * contact);
+        dir = (dir - Vec3::Y * g).try_normalize().unwrap_or(-Vec3::Y);
         if sd.stray {
-            dir = (dir + sd.stray_dir * (0.15 * seg)).normalize();
+            dir = (dir + sd.stray_dir * (0.05 * seg)).normalize();
         }
         arc += seg;
-        let margin = MIN_CLEARANCE + layer * smoothstep(0.0, 4.0, arc);
         let mut q = pos + dir * seg;
         let pushed = core.push_out(q, margin);
         if pushed != q {
@@ -508,23 +557,33 @@ fn grow(p: &GroomParams, core: &Ellipsoid, root_d: Vec3, sd: &StrandDraw, out: &
         pos = q;
         *o = q;
     }
-    style_offsets(p, sd, seg, out);
+    style_offsets(p, sd, seg, normal, out);
 }
 
 /// Adds the style displacement (wave or helix) to a base path, in a parallel-transported frame.
-fn style_offsets(p: &GroomParams, sd: &StrandDraw, seg: f32, path: &mut [Vec3]) {
-    let (amp, period) = match p.style {
+fn style_offsets(
+    p: &GroomParams,
+    sd: &StrandDraw,
+    seg: f32,
+    surface_normal: Vec3,
+    path: &mut [Vec3],
+) {
+    let (amp, period, min_segs) = match p.style {
         Style::Straight => return,
-        Style::Wavy => (0.9, 5.5),
-        Style::Curly => (1.1, 2.6),
+        Style::Wavy => (0.9, 5.5, 5.0),
+        Style::Curly => (1.1, 2.6, 6.0),
     };
     let n = path.len();
-    // A period shorter than ~4.5 segments would alias into noise: stretch it.
-    let period = (period * sd.period_scale).max(4.5 * seg);
-    let amp = amp * sd.amp_scale;
+    // A period of too few segments would alias into zigzags: stretch it.
+    let period = (period * sd.period_scale).max(min_segs * seg);
+    let amp = amp * sd.amp_scale * if sd.stray { 0.5 } else { 1.0 };
     let base: Vec<Vec3> = path.to_vec();
     let t0 = (base[1] - base[0]).try_normalize().unwrap_or(Vec3::Y);
-    let mut nrm = t0.any_orthonormal_vector();
+    // Start the frame from the surface normal so waves lie in the sheet of hair (side to side
+    // across the layer), tilted out of it by the strand's wave angle.
+    let mut nrm = (surface_normal - t0 * surface_normal.dot(t0))
+        .try_normalize()
+        .unwrap_or_else(|| t0.any_orthonormal_vector());
     let (sa, ca) = sd.wave_angle.sin_cos();
     for k in 1..n {
         let tan = (base[(k + 1).min(n - 1)] - base[k - 1])
@@ -534,13 +593,72 @@ fn style_offsets(p: &GroomParams, sd: &StrandDraw, seg: f32, path: &mut [Vec3]) 
         let bin = tan.cross(nrm);
         let s = k as f32 * seg;
         let t = k as f32 / (n - 1) as f32;
-        let a = amp * smoothstep(0.0, 0.25, t);
+        // Hair pressed on the scalp is sleek: the style shows once the strand leaves the head.
+        let a = amp * smoothstep(0.12, 0.4, t);
         let ph = sd.phase + std::f32::consts::TAU * s / period;
         let off = match p.style {
-            Style::Wavy => (nrm * ca + bin * sa) * (a * ph.sin()),
+            Style::Wavy => (bin * ca + nrm * sa) * (a * ph.sin()),
             _ => (nrm * ph.cos() + bin * ph.sin()) * a,
         };
         path[k] = base[k] + off;
+    }
+}
+
+/// What every strand's generation reads.
+struct Ctx<'a> {
+    p: &'a GroomParams,
+    core: &'a Ellipsoid,
+    roots: &'a [Vec3],
+    guide_paths: &'a [Vec3],
+    guide_count: usize,
+    grid: &'a GuideGrid,
+}
+
+impl Ctx<'_> {
+    /// Generates strand `i` into `out` (its points, root first).
+    fn strand(&self, i: usize, out: &mut [Vec3]) {
+        let (p, core, n) = (self.p, self.core, out.len());
+        let (mut sd, mut rng) = shaped(p, self.roots[i], i);
+        let guide = (self.guide_count > 0 && !sd.stray).then(|| self.grid.nearest(self.roots[i]));
+        if let Some(g) = guide.filter(|&g| g != i) {
+            // Curls and waves form in clumps: followers take their guide's phase, plane and
+            // period, jittered less the stronger the clumping.
+            let (gd, _) = shaped(p, self.roots[g], g);
+            let (own, _) = shaped(p, self.roots[i], i);
+            let loose = 1.0 - p.clumping;
+            sd.phase = gd.phase + (own.phase - gd.phase) * loose;
+            sd.wave_angle = gd.wave_angle + (own.wave_angle - gd.wave_angle) * loose;
+            sd.period_scale = gd.period_scale + (sd.period_scale - gd.period_scale) * loose;
+        }
+        grow(p, core, self.roots[i], &sd, out);
+        let seg = sd.length / (n - 1) as f32;
+        if let Some(g) = guide {
+            let gp = &self.guide_paths[g * n..(g + 1) * n];
+            for (k, q) in out.iter_mut().enumerate().skip(1) {
+                let t = k as f32 / (n - 1) as f32;
+                let w = p.clumping * 0.95 * smoothstep(0.0, 0.7, t);
+                *q = q.lerp(gp[k], w);
+            }
+        }
+        // Frizz: a smooth random walk of the displacement, so it grows toward the tip.
+        let frizz = if sd.stray {
+            p.frizz * 1.5 + 0.05
+        } else {
+            p.frizz
+        };
+        if frizz > 0.0 {
+            let mut vel = Vec3::ZERO;
+            let mut off = Vec3::ZERO;
+            for q in out.iter_mut().skip(1) {
+                let kick = Vec3::new(rng.gauss(), rng.gauss(), rng.gauss());
+                vel = vel * 0.6 + kick * (frizz * 0.12 * seg);
+                off += vel;
+                *q += off;
+            }
+        }
+        for q in out.iter_mut().skip(1) {
+            *q = core.push_out(*q, MIN_CLEARANCE);
+        }
     }
 }
 
@@ -564,7 +682,7 @@ pub fn generate(params: &GroomParams) -> Groom {
     };
     let mut guide_paths = vec![Vec3::ZERO; guides * n];
     for g in 0..guides {
-        let (sd, _) = draw(&p, g);
+        let (sd, _) = shaped(&p, roots[g], g);
         grow(
             &p,
             &core,
@@ -584,38 +702,16 @@ pub fn generate(params: &GroomParams) -> Groom {
     for i in 1..count {
         radii.copy_within(0..n, i * n);
     }
+    let ctx = Ctx {
+        p: &p,
+        core: &core,
+        roots: &roots,
+        guide_paths: &guide_paths,
+        guide_count: guides,
+        grid: &grid,
+    };
     for (i, out) in points.chunks_exact_mut(n).enumerate() {
-        let (sd, mut rng) = draw(&p, i);
-        grow(&p, &core, roots[i], &sd, out);
-        let seg = sd.length / (n - 1) as f32;
-        if guides > 0 && !sd.stray {
-            let g = grid.nearest(roots[i]);
-            let gp = &guide_paths[g * n..(g + 1) * n];
-            for (k, q) in out.iter_mut().enumerate().skip(1) {
-                let t = k as f32 / (n - 1) as f32;
-                let w = p.clumping * 0.92 * smoothstep(0.0, 1.0, t).sqrt();
-                *q = q.lerp(gp[k], w);
-            }
-        }
-        // Frizz: a smooth random walk of the displacement, so it grows toward the tip.
-        let frizz = if sd.stray {
-            p.frizz * 3.0 + 0.3
-        } else {
-            p.frizz
-        };
-        if frizz > 0.0 {
-            let mut vel = Vec3::ZERO;
-            let mut off = Vec3::ZERO;
-            for q in out.iter_mut().skip(1) {
-                let kick = Vec3::new(rng.gauss(), rng.gauss(), rng.gauss());
-                vel = vel * 0.6 + kick * (frizz * 0.12 * seg);
-                off += vel;
-                *q += off;
-            }
-        }
-        for q in out.iter_mut().skip(1) {
-            *q = core.push_out(*q, MIN_CLEARANCE);
-        }
+        ctx.strand(i, out);
     }
     let offsets: Vec<u32> = (0..=count).map(|i| (i * n) as u32).collect();
     let root_uv: Vec<Vec2> = (0..count)
