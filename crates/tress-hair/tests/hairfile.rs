@@ -363,11 +363,13 @@ fn unencodable_sets_are_errors_not_panics() {
     s.offsets[1] = 1; // a one-point strand
     let e = hairfile::write(&s).unwrap_err();
     assert!(e.to_string().contains("strand 0 has 1 point"), "{e}");
-    let mut s = StrandSet::default();
-    s.points = vec![Vec3::ZERO; 70_000];
-    s.radii = vec![0.01; 70_000];
-    s.offsets = vec![0, 70_000];
-    s.root_uv = vec![Vec2::ZERO];
+    let s = StrandSet {
+        points: vec![Vec3::ZERO; 70_000],
+        radii: vec![0.01; 70_000],
+        offsets: vec![0, 70_000],
+        root_uv: vec![Vec2::ZERO],
+        colors: None,
+    };
     let e = hairfile::write(&s).unwrap_err();
     assert!(e.to_string().contains("at most 65536"), "{e}");
 }
