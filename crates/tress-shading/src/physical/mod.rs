@@ -19,6 +19,8 @@
 //! - P is computed without pbrt's division by |ω_i.z|, so ω_i.z = 0 gives the continuous value;
 //! - h is clamped to [−1, 1] and η to at least [`ETA_MIN`].
 
+mod lanes;
+
 use crate::{check_finite, ParamError, Rgb};
 use glam::Vec3;
 use serde::de::{self, MapAccess, Visitor};
@@ -357,66 +359,15 @@ pub struct PhysicalSampled {
     pub pdf: f32,
 }
 
-/// Per-lobe constants of M_p (they depend only on β_m).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct LongLobe {
-    /// Variance v_p.
-    v: f32,
-    /// 1/v_p.
-    inv_v: f32,
-    /// pbrt's `v <= .1`: M_p in log form.
-    log_form: bool,
-    /// Log form: 0.6931 + ln(1/(2v)). Direct form: 1/(2v sinh(1/v)).
-    k: f32,
-    /// e^(−2/v), for sampling.
-    exp_m2_over_v: f32,
-}
-
-impl LongLobe {
-    fn new(v: f32) -> Self {
-        let vd = v as f64;
-        let log_form = v <= 0.1;
-        let k = if log_form {
-            // pbrt writes ln 2 as 0.6931; kept to match its numbers.
-            #[allow(clippy::approx_constant)]
-            let ln2_pbrt = 0.6931f32;
-            ln2_pbrt + (1.0 / (2.0 * v)).ln()
-        } else {
-            (1.0 / ((1.0 / vd).sinh() * 2.0 * vd)) as f32
-        };
-        LongLobe {
-            v,
-            inv_v: 1.0 / v,
-            log_form,
-            k,
-            exp_m2_over_v: (-2.0 / v).exp(),
-        }
-    }
-
-    /// M_p for the (tilted) incident and the outgoing inclination.
-    #[inline(always)]
-    fn eval(&self, cos_i: f32, cos_o: f32, sin_i: f32, sin_o: f32) -> f32 {
-        let cc = cos_i * cos_o;
-        let ss = sin_i * sin_o;
-        let a = cc * self.inv_v;
-        if self.log_form {
-            let e = if a > 12.0 {
-                // log I0 asymptote (pbrt's, correction 1/(16x)), with a − b − 1/v formed
-                // before scaling by 1/v so that the large terms cancel exactly.
-                (cc - ss - 1.0) * self.inv_v + 0.5 * (-LN_2PI - a.ln() + 1.0 / (8.0 * a))
-            } else {
-                i0_series(a).ln() - (ss + 1.0) * self.inv_v
-            };
-            (e + self.k).exp()
-        } else {
-            (-ss * self.inv_v).exp() * i0_series(a) * self.k
-        }
-    }
-}
+/// Lobe index of the residual (all orders p ≥ 3).
+const RESIDUAL: usize = 3;
 
 const LN_2PI: f32 = 1.837_877_1;
+const SQRT_PI_OVER_8: f32 = 0.626_657_07;
+const TWO_PI: f32 = 2.0 * PI;
 
-/// pbrt's I0: the power series Σ_{i<10} x^(2i) / (4^i (i!)²), low by up to 2% near x = 12.
+/// pbrt's I0: the power series Σ_{i<10} x^(2i) / (4^i (i!)²), low by up to 2% near x = 12,
+/// evaluated in x² by Horner's rule.
 #[inline(always)]
 fn i0_series(x: f32) -> f32 {
     // 1/(4^i (i!)^2) for i = 0..9.
@@ -471,6 +422,11 @@ fn safe_asin(x: f32) -> f32 {
     x.clamp(-1.0, 1.0).asin()
 }
 
+#[inline(always)]
+fn logistic_cdf(x: f32, s: f32) -> f32 {
+    1.0 / (1.0 + (-x / s).exp())
+}
+
 /// Luminance weights of pbrt's `RGBSpectrum::y()`, used to choose a lobe when sampling.
 const LUMINANCE: Rgb = Vec3::new(0.212_671, 0.715_160, 0.072_169);
 
@@ -484,6 +440,9 @@ struct Terms {
 
 /// One shading point of the physical model: a parameter set at one offset h across the fiber,
 /// with everything that does not depend on the directions computed once.
+///
+/// The four lobes' constants are stored lane by lane so that M_p of all lobes is computed
+/// together (the compiler vectorizes the loops over lanes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicalHair {
     /// Offset across the fiber in [−1, 1].
@@ -491,15 +450,22 @@ pub struct PhysicalHair {
     /// γ_o = asin h.
     gamma_o: f32,
     eta: f32,
+    inv_eta: f32,
     eta2: f32,
     sigma_a: Rgb,
-    /// σ_a is zero in every channel: T = 1 without an exp.
-    clear: bool,
-    lobes: [LongLobe; LOBE_COUNT],
-    /// sin(2^k α), k = 0, 1, 2.
-    sin2k_alpha: [f32; 3],
-    /// cos(2^k α), k = 0, 1, 2.
-    cos2k_alpha: [f32; 3],
+    /// Variance v_p per lobe.
+    v: [f32; LOBE_COUNT],
+    /// 1/v_p.
+    inv_v: [f32; LOBE_COUNT],
+    /// pbrt's `v <= .1`: M_p in log form.
+    log_form: [bool; LOBE_COUNT],
+    /// Log form: 0.6931 + ln(1/(2v)). Direct form: 1/(2v sinh(1/v)).
+    mp_k: [f32; LOBE_COUNT],
+    /// e^(−2/v), for sampling M_p.
+    exp_m2_over_v: [f32; LOBE_COUNT],
+    /// sin and cos of each lobe's tilt of θ_o (−2α, +α, +4α, 0).
+    tilt_sin: [f32; LOBE_COUNT],
+    tilt_cos: [f32; LOBE_COUNT],
     /// Logistic scale s.
     s: f32,
     inv_s: f32,
@@ -510,11 +476,6 @@ pub struct PhysicalHair {
     cdf_mass: f32,
     /// cos γ_o, the Fresnel angle factor.
     cos_gamma_o: f32,
-}
-
-#[inline(always)]
-fn logistic_cdf(x: f32, s: f32) -> f32 {
-    1.0 / (1.0 + (-x / s).exp())
 }
 
 impl PhysicalHair {
@@ -530,12 +491,24 @@ impl PhysicalHair {
         let root_v0 = 0.726 * bm + 0.812 * bm * bm + 3.7 * bm.powi(20);
         let v0 = root_v0 * root_v0;
         let v = [v0, 0.25 * v0, 4.0 * v0, 4.0 * v0];
-        let lobes = v.map(LongLobe::new);
+        let log_form = v.map(|v| v <= 0.1);
+        // pbrt writes ln 2 as 0.6931; kept to match its numbers.
+        #[allow(clippy::approx_constant)]
+        const LN2_PBRT: f32 = 0.6931;
+        let mp_k = v.map(|v| {
+            if v <= 0.1 {
+                LN2_PBRT + (1.0 / (2.0 * v)).ln()
+            } else {
+                let vd = v as f64;
+                (1.0 / ((1.0 / vd).sinh() * 2.0 * vd)) as f32
+            }
+        });
 
         let s = SQRT_PI_OVER_8 * (0.265 * bn + 1.194 * bn * bn + 5.372 * bn.powi(22));
         let cdf_lo = logistic_cdf(-PI, s);
         let cdf_mass = logistic_cdf(PI, s) - cdf_lo;
 
+        // sin and cos of 2^k α by pbrt's double-angle recurrence.
         let mut sin2k = [0.0f32; 3];
         let mut cos2k = [0.0f32; 3];
         sin2k[0] = p.alpha_deg.to_radians().sin();
@@ -549,12 +522,16 @@ impl PhysicalHair {
             h,
             gamma_o: safe_asin(h),
             eta,
+            inv_eta: 1.0 / eta,
             eta2: eta * eta,
             sigma_a: p.sigma_a,
-            clear: p.sigma_a == Vec3::ZERO,
-            lobes,
-            sin2k_alpha: sin2k,
-            cos2k_alpha: cos2k,
+            v,
+            inv_v: v.map(|v| 1.0 / v),
+            log_form,
+            mp_k,
+            exp_m2_over_v: v.map(|v| (-2.0 / v).exp()),
+            tilt_sin: [-sin2k[1], sin2k[0], sin2k[2], 0.0],
+            tilt_cos: [cos2k[1], cos2k[0], cos2k[2], 1.0],
             s,
             inv_s: 1.0 / s,
             np_norm: 1.0 / (s * cdf_mass),
@@ -592,21 +569,23 @@ impl PhysicalHair {
         w[0] * t.mn[0] + w[1] * t.mn[1] + w[2] * t.mn[2] + w[3] * t.mn[3]
     }
 
-    /// Draws ω_i for ω_o from four uniform numbers in [0, 1) (pbrt's `Sample_f`: lobe by A_p,
-    /// θ_i from M_p, φ from the trimmed logistic), with P and the pdf at the drawn direction.
-    /// `None` when the drawn direction has no density (it cannot carry energy).
+    /// Draws ω_i for ω_o from four uniform numbers in [0, 1) (pbrt's `Sample_f`: lobe by A_p
+    /// with `u[0]`, φ from the trimmed logistic with `u[1]`, θ_i from M_p with `u[2]`, `u[3]`),
+    /// with P and the pdf at the drawn direction. `None` when the drawn direction has no
+    /// density (it cannot carry energy).
     pub fn sample(&self, wo: Vec3, u: [f32; 4]) -> Option<PhysicalSampled> {
         let sin_o = wo.x;
         let cos_o = safe_sqrt(1.0 - sin_o * sin_o);
         let phi_o = wo.z.atan2(wo.y);
         let geo = self.outgoing(sin_o, cos_o);
-        let ap = self.ap(cos_o, &geo);
+        let t = self.transmittance(geo.path);
+        let ap = self.ap(cos_o, t);
         let w = ap_pdf(&ap);
 
         // Choose the lobe by A_p.
         let mut u0 = u[0];
         let mut p = 0;
-        while p < 3 {
+        while p < RESIDUAL {
             if u0 < w[p] {
                 break;
             }
@@ -615,19 +594,20 @@ impl PhysicalHair {
         }
 
         // θ_i from M_p around the mirror direction of the tilted θ_o.
-        let (sin_op, cos_op) = self.tilted_o(p, sin_o, cos_o);
-        let lobe = &self.lobes[p];
+        let (ts, tc) = (self.tilt_sin[p], self.tilt_cos[p]);
+        let sin_op = sin_o * tc + cos_o * ts;
+        let cos_op = (cos_o * tc - sin_o * ts).abs();
         let u2 = u[2].max(1e-5);
-        let cos_t = 1.0 + lobe.v * (u2 + (1.0 - u2) * lobe.exp_m2_over_v).ln();
+        let cos_t = 1.0 + self.v[p] * (u2 + (1.0 - u2) * self.exp_m2_over_v[p]).ln();
         let sin_t = safe_sqrt(1.0 - cos_t * cos_t);
-        let cos_phi = (2.0 * PI * u[3]).cos();
+        let cos_phi = (TWO_PI * u[3]).cos();
         let sin_i = (-cos_t * sin_op + sin_t * cos_phi * cos_op).clamp(-1.0, 1.0);
         let cos_i = safe_sqrt(1.0 - sin_i * sin_i);
 
-        let dphi = if p < 3 {
-            phi_big(p, self.gamma_o, geo.gamma_t) + self.sample_trimmed_logistic(u[1])
+        let dphi = if p < RESIDUAL {
+            self.phi_p(geo.gamma_t)[p] + self.sample_trimmed_logistic(u[1])
         } else {
-            2.0 * PI * u[1]
+            TWO_PI * u[1]
         };
         let (sp, cp) = (phi_o + dphi).sin_cos();
         let wi = Vec3::new(sin_i, cos_i * cp, cos_i * sp);
@@ -640,19 +620,6 @@ impl PhysicalHair {
         }
         let pv = t.ap[0] * t.mn[0] + t.ap[1] * t.mn[1] + t.ap[2] * t.mn[2] + t.ap[3] * t.mn[3];
         Some(PhysicalSampled { wi, p: pv, pdf })
-    }
-
-    /// θ_o rotated by lobe p's scale tilt (−2α, +α, +4α; none for the residual), as
-    /// (sin, |cos|).
-    #[inline(always)]
-    fn tilted_o(&self, p: usize, sin_o: f32, cos_o: f32) -> (f32, f32) {
-        let (s, c) = match p {
-            0 => (-self.sin2k_alpha[1], self.cos2k_alpha[1]),
-            1 => (self.sin2k_alpha[0], self.cos2k_alpha[0]),
-            2 => (self.sin2k_alpha[2], self.cos2k_alpha[2]),
-            _ => return (sin_o, cos_o),
-        };
-        (sin_o * c + cos_o * s, (cos_o * c - sin_o * s).abs())
     }
 
     /// Inverse CDF of the logistic trimmed to [−π, π].
@@ -669,7 +636,7 @@ impl PhysicalHair {
     /// Refraction geometry of ω_o: γ_t and the path factor 2 cos γ_t / cos θ_t.
     #[inline(always)]
     fn outgoing(&self, sin_o: f32, cos_o: f32) -> Outgoing {
-        let sin_t = sin_o / self.eta;
+        let sin_t = sin_o * self.inv_eta;
         let cos_t = safe_sqrt(1.0 - sin_t * sin_t);
         // h / η' with η' = sqrt(η² − sin²θ_o)/cos θ_o, written to stay finite at cos θ_o = 0.
         let sin_gt = self.h * cos_o / safe_sqrt(self.eta2 - sin_o * sin_o);
@@ -680,15 +647,16 @@ impl PhysicalHair {
         }
     }
 
-    /// Attenuations A_0..A_3 (A_3 the sum of all orders ≥ 3).
+    /// Transmittance T of one pass through the fiber.
     #[inline(always)]
-    fn ap(&self, cos_o: f32, geo: &Outgoing) -> [Rgb; LOBE_COUNT] {
-        let t = if self.clear {
-            Vec3::ONE
-        } else {
-            let x = -self.sigma_a * geo.path;
-            Vec3::new(x.x.exp(), x.y.exp(), x.z.exp())
-        };
+    fn transmittance(&self, path: f32) -> Rgb {
+        let x = -self.sigma_a * path;
+        Vec3::from(lanes::exp(x.to_array()))
+    }
+
+    /// Attenuations A_0..A_3 (A_3 the sum of all orders ≥ 3) for transmittance `t`.
+    #[inline(always)]
+    fn ap(&self, cos_o: f32, t: Rgb) -> [Rgb; LOBE_COUNT] {
         let f = fresnel_dielectric(cos_o * self.cos_gamma_o, self.eta);
         let a1 = (1.0 - f) * (1.0 - f) * t;
         let a2 = a1 * t * f;
@@ -704,12 +672,11 @@ impl PhysicalHair {
         [Vec3::splat(f), a1, a2, a3]
     }
 
+    /// Φ(p) = 2p γ_t − 2γ_o + pπ for p = 0, 1, 2: the azimuths where the lobes leave.
     #[inline(always)]
-    fn np(&self, phi: f32, p: usize, gamma_t: f32) -> f32 {
-        let d = wrap_to_pi(phi - phi_big(p, self.gamma_o, gamma_t));
-        let e = (-d.abs() * self.inv_s).exp();
-        let q = 1.0 + e;
-        e * self.np_norm / (q * q)
+    fn phi_p(&self, gamma_t: f32) -> [f32; 3] {
+        let g = -2.0 * self.gamma_o;
+        [g, 2.0 * gamma_t + g + PI, 4.0 * gamma_t + g + TWO_PI]
     }
 
     #[inline(always)]
@@ -720,52 +687,81 @@ impl PhysicalHair {
         let cos_i = safe_sqrt(1.0 - sin_i * sin_i);
         // φ = φ_i − φ_o in one atan2 of the azimuthal cross and dot products.
         let phi = (wo.y * wi.z - wo.z * wi.y).atan2(wo.y * wi.y + wo.z * wi.z);
-
         let geo = self.outgoing(sin_o, cos_o);
-        let ap = self.ap(cos_o, &geo);
 
-        // Scale tilt on θ_o: −2α for R, +α for TT, +4α for TRT (pbrt's double-angle terms).
-        let (sin_o0, cos_o0) = self.tilted_o(0, sin_o, cos_o);
-        let (sin_o1, cos_o1) = self.tilted_o(1, sin_o, cos_o);
-        let (sin_o2, cos_o2) = self.tilted_o(2, sin_o, cos_o);
-
-        let m0 = self.lobes[0].eval(cos_i, cos_o0, sin_i, sin_o0);
-        let m1 = self.lobes[1].eval(cos_i, cos_o1, sin_i, sin_o1);
-        let m2 = self.lobes[2].eval(cos_i, cos_o2, sin_i, sin_o2);
-        let m3 = self.lobes[3].eval(cos_i, cos_o, sin_i, sin_o);
-
-        Terms {
-            ap,
-            mn: [
-                m0 * self.np(phi, 0, geo.gamma_t),
-                m1 * self.np(phi, 1, geo.gamma_t),
-                m2 * self.np(phi, 2, geo.gamma_t),
-                m3 * (0.5 / PI),
-            ],
+        // One batch of exponentials: the three logistics' e^(−|Δφ|/s) and T per channel.
+        let phis = self.phi_p(geo.gamma_t);
+        let mut d = [0.0f32; 3];
+        for l in 0..3 {
+            d[l] = phi - phis[l];
         }
+        let k = lanes::round(d.map(|x| x * (1.0 / TWO_PI)));
+        let mut x8 = [0.0f32; 8];
+        for l in 0..3 {
+            // Δφ wrapped to [−π, π].
+            let dw = (d[l] - TWO_PI * k[l]).clamp(-PI, PI);
+            x8[l] = -dw.abs() * self.inv_s;
+        }
+        let sx = -self.sigma_a * geo.path;
+        x8[4] = sx.x;
+        x8[5] = sx.y;
+        x8[6] = sx.z;
+        let e8 = lanes::exp(x8);
+        let t = Vec3::new(e8[4], e8[5], e8[6]);
+        let ap = self.ap(cos_o, t);
+
+        // M_p of the four lobes, lane by lane; the scale tilt rotates θ_o by −2α (R),
+        // +α (TT), +4α (TRT) through pbrt's double-angle terms, and not for the residual.
+        let mut cc = [0.0f32; 4];
+        let mut ss = [0.0f32; 4];
+        let mut a = [0.0f32; 4];
+        let mut i0 = [0.0f32; 4];
+        let mut big = [false; 4];
+        let mut larg = [0.0f32; 4];
+        for l in 0..4 {
+            let sin_op = sin_o * self.tilt_cos[l] + cos_o * self.tilt_sin[l];
+            let cos_op = (cos_o * self.tilt_cos[l] - sin_o * self.tilt_sin[l]).abs();
+            cc[l] = cos_i * cos_op;
+            ss[l] = sin_i * sin_op;
+            a[l] = cc[l] * self.inv_v[l];
+            i0[l] = i0_series(a[l]);
+            // pbrt's log I0 switches to its asymptote above 12.
+            big[l] = self.log_form[l] && a[l] > 12.0;
+            larg[l] = if big[l] { a[l] } else { i0[l] };
+        }
+        let lg = lanes::ln(larg);
+        let mut ex = [0.0f32; 4];
+        let mut mul = [0.0f32; 4];
+        for l in 0..4 {
+            let iv = self.inv_v[l];
+            // Asymptote (correction 1/(16x)), with a − b − 1/v formed before scaling by 1/v
+            // so that its large terms cancel exactly.
+            let asym = (cc[l] - ss[l] - 1.0) * iv + 0.5 * (-LN_2PI - lg[l] + 0.125 / a[l]);
+            let series = lg[l] - (ss[l] + 1.0) * iv;
+            let log_e = if big[l] { asym } else { series } + self.mp_k[l];
+            ex[l] = if self.log_form[l] { log_e } else { -ss[l] * iv };
+            mul[l] = if self.log_form[l] {
+                1.0
+            } else {
+                i0[l] * self.mp_k[l]
+            };
+        }
+        let mp = lanes::exp(ex);
+
+        let mut mn = [0.0f32; 4];
+        for l in 0..3 {
+            let e = e8[l];
+            let q = 1.0 + e;
+            mn[l] = mp[l] * mul[l] * (e * self.np_norm / (q * q));
+        }
+        mn[RESIDUAL] = mp[RESIDUAL] * mul[RESIDUAL] * (0.5 / PI);
+        Terms { ap, mn }
     }
 }
-
-const SQRT_PI_OVER_8: f32 = 0.626_657_07;
 
 struct Outgoing {
     gamma_t: f32,
     path: f32,
-}
-
-/// Φ(p) = 2p γ_t − 2γ_o + pπ: the azimuth where lobe p leaves the fiber.
-#[inline(always)]
-fn phi_big(p: usize, gamma_o: f32, gamma_t: f32) -> f32 {
-    let pf = p as f32;
-    2.0 * pf * gamma_t - 2.0 * gamma_o + pf * PI
-}
-
-#[inline(always)]
-fn wrap_to_pi(x: f32) -> f32 {
-    const TWO_PI: f32 = 2.0 * PI;
-    let y = x - TWO_PI * (x * (1.0 / TWO_PI)).round();
-    // round() leaves |y| ≤ π up to one rounding; keep the logistic's domain exact.
-    y.clamp(-PI, PI)
 }
 
 /// Lobe probabilities from A_p by luminance (pbrt's `ComputeApPdf`).
