@@ -1,0 +1,279 @@
+//! The live preview: tress-render's progressive preview mode on a background thread,
+//! restarted (with the cancel flag) on every edit. The UI thread only hands over a request
+//! and picks up the newest image; it never waits.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Instant;
+
+use tress_graph::Document;
+use tress_shading::Rgb;
+
+/// The hair styles offered by the hair preset picker.
+pub const STYLES: [&str; 3] = ["straight", "wavy", "curly"];
+/// The light presets of tress-render.
+pub const LIGHT_PRESETS: [&str; 5] = ["key", "rim", "back", "three_point", "studio"];
+/// The AOVs the viewer can show: beauty and the per-lobe parts that add up to it.
+pub const AOVS: [&str; 7] = ["beauty", "r", "tt", "trt", "glint", "back", "forward"];
+/// The lobe parts, in the order of [`PreviewFrame::lobes`].
+pub const LOBES: [&str; 6] = ["r", "tt", "trt", "glint", "back", "forward"];
+
+/// Everything about the preview that is not the material: scene and hair pickers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreviewSettings {
+    /// One of [`LIGHT_PRESETS`].
+    pub light_preset: String,
+    /// One of [`STYLES`].
+    pub style: String,
+    /// Strands in the preview groom.
+    pub strands: usize,
+    /// Camera orbit around the head, degrees.
+    pub orbit_deg: f32,
+    /// Preview image side, pixels.
+    pub size: u32,
+}
+
+impl Default for PreviewSettings {
+    fn default() -> Self {
+        PreviewSettings {
+            light_preset: "three_point".into(),
+            style: "wavy".into(),
+            strands: 10_000,
+            orbit_deg: 0.0,
+            size: 256,
+        }
+    }
+}
+
+/// One request: a document snapshot and the scene settings, tagged with a generation.
+#[derive(Clone)]
+pub struct PreviewRequest {
+    /// The document to render (a copy: the UI keeps editing its own).
+    pub doc: Document,
+    /// Folder relative texture paths resolve against.
+    pub base_dir: PathBuf,
+    /// Scene and hair pickers.
+    pub settings: PreviewSettings,
+    /// Increases with every request; results of older ones are dropped.
+    pub generation: u64,
+    /// When the UI made the request (for the edit-to-first-image latency).
+    pub submitted: Instant,
+    /// Set by the UI when a newer request supersedes this one.
+    pub cancel: Arc<AtomicBool>,
+}
+
+/// A rendered preview image with its per-lobe parts (linear RGB, row-major, top row first).
+#[derive(Clone, Debug)]
+pub struct PreviewFrame {
+    /// Generation of the request this answers.
+    pub generation: u64,
+    /// Image width, pixels.
+    pub width: usize,
+    /// Image height, pixels.
+    pub height: usize,
+    /// The beauty image (sum of the lobes).
+    pub beauty: Vec<Rgb>,
+    /// The lobe parts in the order of [`LOBES`].
+    pub lobes: [Vec<Rgb>; 6],
+    /// Beauty minus the lobes: the head and the background behind the hair.
+    pub rest: Vec<Rgb>,
+    /// Coverage per pixel.
+    pub alpha: Vec<f32>,
+    /// Refinement pass number, 0 for the coarse first image.
+    pub pass: u32,
+    /// True for the last refinement.
+    pub final_pass: bool,
+    /// Milliseconds from the request to this image.
+    pub latency_ms: f64,
+}
+
+/// What the worker publishes: an image, or the reason there is none.
+#[derive(Clone, Debug)]
+pub enum PreviewResult {
+    /// A (possibly coarse) image.
+    Frame(Arc<PreviewFrame>),
+    /// The document does not compile, or rendering failed.
+    Error {
+        /// Generation of the request.
+        generation: u64,
+        /// The message to show over the preview.
+        message: String,
+    },
+}
+
+/// The background preview renderer and the slot it publishes into.
+pub struct PreviewWorker {
+    tx: Option<Sender<PreviewRequest>>,
+    slot: Arc<Mutex<Option<PreviewResult>>>,
+    current_cancel: Option<Arc<AtomicBool>>,
+    generation: u64,
+    thread: Option<JoinHandle<()>>,
+    /// Latency (ms) of the first image of each request, newest last (for the status bar and
+    /// the measurements).
+    pub first_image_ms: Vec<f64>,
+    last_generation_seen: u64,
+}
+
+impl PreviewWorker {
+    /// Starts the worker thread. `wake` is called after each published image (the UI passes
+    /// `Context::request_repaint`).
+    pub fn start(wake: impl Fn() + Send + Sync + 'static) -> Self {
+        let (tx, rx) = mpsc::channel::<PreviewRequest>();
+        let slot = Arc::new(Mutex::new(None));
+        let slot2 = slot.clone();
+        let thread = std::thread::Builder::new()
+            .name("tress-preview".into())
+            .spawn(move || worker_loop(rx, slot2, Arc::new(wake)))
+            .ok();
+        PreviewWorker {
+            tx: Some(tx),
+            slot,
+            current_cancel: None,
+            generation: 0,
+            thread,
+            first_image_ms: Vec::new(),
+            last_generation_seen: 0,
+        }
+    }
+
+    /// Asks for a new preview, cancelling the one in flight. Returns at once.
+    pub fn request(&mut self, doc: &Document, base_dir: PathBuf, settings: &PreviewSettings) {
+        if let Some(c) = self.current_cancel.take() {
+            c.store(true, Ordering::Relaxed);
+        }
+        self.generation += 1;
+        let cancel = Arc::new(AtomicBool::new(false));
+        self.current_cancel = Some(cancel.clone());
+        let req = PreviewRequest {
+            doc: doc.clone(),
+            base_dir,
+            settings: settings.clone(),
+            generation: self.generation,
+            submitted: Instant::now(),
+            cancel,
+        };
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(req);
+        }
+    }
+
+    /// The generation of the newest request.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Takes the newest published result, if there is a new one (never blocks for long: the
+    /// worker holds the lock only to swap a pointer).
+    pub fn poll(&mut self) -> Option<PreviewResult> {
+        let r = self.slot.lock().ok()?.take()?;
+        if let PreviewResult::Frame(f) = &r {
+            if f.generation != self.last_generation_seen {
+                self.last_generation_seen = f.generation;
+                self.first_image_ms.push(f.latency_ms);
+            }
+        }
+        Some(r)
+    }
+}
+
+impl Drop for PreviewWorker {
+    fn drop(&mut self) {
+        if let Some(c) = self.current_cancel.take() {
+            c.store(true, Ordering::Relaxed);
+        }
+        self.tx = None; // closes the channel: the worker loop ends
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+type Wake = Arc<dyn Fn() + Send + Sync>;
+
+fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResult>>>, wake: Wake) {
+    let mut grooms: HashMap<(String, usize), Arc<tress_hair::Groom>> = HashMap::new();
+    while let Ok(mut req) = rx.recv() {
+        // Only the newest request matters.
+        while let Ok(newer) = rx.try_recv() {
+            req = newer;
+        }
+        if req.cancel.load(Ordering::Relaxed) {
+            continue;
+        }
+        let publish = |r: PreviewResult| {
+            if let Ok(mut s) = slot.lock() {
+                *s = Some(r);
+            }
+            wake();
+        };
+        let key = (req.settings.style.clone(), req.settings.strands);
+        let groom = grooms
+            .entry(key)
+            .or_insert_with(|| Arc::new(crate::render_glue::groom(&req.settings)))
+            .clone();
+        if let Err(message) = crate::render_glue::render(&req, &groom, &|f| {
+            publish(PreviewResult::Frame(Arc::new(f)))
+        }) {
+            publish(PreviewResult::Error {
+                generation: req.generation,
+                message,
+            });
+        }
+    }
+}
+
+/// Composites what the viewer shows: one AOV, or beauty rebuilt from the lobes that are
+/// not muted (solo = only that lobe) plus the head and background. `exposure_stops` scales
+/// linearly by 2^stops; output is sRGB-encoded RGBA8.
+pub fn composite(frame: &PreviewFrame, aov: &str, lobe_on: &[bool; 6], exposure_stops: f32) -> egui::ColorImage {
+    let gain = 2f32.powf(exposure_stops);
+    let lobe_index = LOBES.iter().position(|l| *l == aov);
+    let all_on = lobe_on.iter().all(|b| *b);
+    let n = frame.width * frame.height;
+    let mut px = Vec::with_capacity(n);
+    for i in 0..n {
+        let c = match lobe_index {
+            Some(k) => frame.lobes[k][i],
+            None if all_on => frame.beauty[i],
+            None => {
+                let mut s = frame.rest[i];
+                for k in 0..6 {
+                    if lobe_on[k] {
+                        s += frame.lobes[k][i];
+                    }
+                }
+                s
+            }
+        } * gain;
+        px.push(egui::Color32::from_rgb(
+            linear_to_srgb8(c.x),
+            linear_to_srgb8(c.y),
+            linear_to_srgb8(c.z),
+        ));
+    }
+    egui::ColorImage::new([frame.width, frame.height], px)
+}
+
+/// sRGB transfer function of a linear value, to 8 bits (clamped).
+pub fn linear_to_srgb8(v: f32) -> u8 {
+    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let s = if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Inverse sRGB transfer function.
+pub fn srgb_to_linear(s: f32) -> f32 {
+    if s <= 0.040_45 {
+        s / 12.92
+    } else {
+        ((s + 0.055) / 1.055).powf(2.4)
+    }
+}

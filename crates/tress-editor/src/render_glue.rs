@@ -1,0 +1,98 @@
+//! The one place that talks to tress-render and tress-hair for the preview: groom, scene
+//! and the progressive render call.
+
+use std::sync::atomic::Ordering;
+
+use tress_hair::{Groom, GroomParams, HairShape, Style};
+use tress_render::{Aovs, RenderSettings, Scene};
+
+use crate::preview::{PreviewFrame, PreviewRequest, PreviewSettings};
+
+/// The preview groom for the hair pickers: a head with the chosen style and strand count,
+/// 16 segments per strand (the renderer's preview budget).
+pub fn groom(s: &PreviewSettings) -> Groom {
+    let style = match s.style.as_str() {
+        "straight" => Style::Straight,
+        "curly" => Style::Curly,
+        _ => Style::Wavy,
+    };
+    let p = GroomParams {
+        shape: HairShape::Head,
+        style,
+        strands: s.strands,
+        points_per_strand: 17,
+        ..GroomParams::default()
+    };
+    tress_hair::generate(&p)
+}
+
+fn to_frame(a: &Aovs, generation: u64, pass: u32, final_pass: bool, latency_ms: f64) -> PreviewFrame {
+    // Beauty = lobes + head + background behind the hair; keep the non-lobe rest so muting
+    // lobes still shows the head and the background.
+    let n = (a.width * a.height) as usize;
+    let mut rest = Vec::with_capacity(n);
+    for i in 0..n {
+        let lobes = a.r[i] + a.tt[i] + a.trt[i] + a.glint[i] + a.back[i] + a.forward[i];
+        rest.push(a.beauty[i] - lobes);
+    }
+    PreviewFrame {
+        generation,
+        width: a.width as usize,
+        height: a.height as usize,
+        beauty: a.beauty.clone(),
+        lobes: [
+            a.r.clone(),
+            a.tt.clone(),
+            a.trt.clone(),
+            a.glint.clone(),
+            a.back.clone(),
+            a.forward.clone(),
+        ],
+        rest,
+        alpha: a.alpha.clone(),
+        pass,
+        final_pass,
+        latency_ms,
+    }
+}
+
+/// Renders one request progressively, calling `emit` with each refined image; returns when
+/// done or cancelled. `Err` is the message shown over the preview.
+pub fn render(
+    req: &PreviewRequest,
+    groom: &Groom,
+    emit: &(dyn Fn(PreviewFrame) + Sync),
+) -> Result<(), String> {
+    let compiled = tress_graph::compile(&req.doc, &req.base_dir).map_err(|d| d.to_string())?;
+    if req.cancel.load(Ordering::Relaxed) {
+        return Ok(());
+    }
+    let bounds = groom.strands.bounds();
+    let mut scene = Scene::framed(bounds, &req.settings.light_preset, groom.head)
+        .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?;
+    scene.camera = scene.camera.orbit(req.settings.orbit_deg);
+    let settings = RenderSettings {
+        width: req.settings.size,
+        height: req.settings.size,
+        samples: 2,
+        threads: 0,
+        seed: 0,
+        exposure: 0.0,
+    };
+    let r = tress_render::render_preview(
+        &scene,
+        &groom.strands,
+        &compiled,
+        &settings,
+        &req.cancel,
+        &mut |a, step| {
+            let ms = req.submitted.elapsed().as_secs_f64() * 1e3;
+            emit(to_frame(a, req.generation, step.index as u32, step.last, ms));
+        },
+    );
+    match r {
+        Ok(_) | Err(tress_render::RenderError::Cancelled) => Ok(()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+

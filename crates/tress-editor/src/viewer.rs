@@ -1,0 +1,409 @@
+//! The egui-snarl viewer: how a document node looks on the canvas (header, pins with inline
+//! widgets, error badges, lobe swatch) and what canvas gestures do to the document.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use egui::{Color32, RichText, Ui};
+use egui_snarl::ui::{AnyPins, PinInfo, SnarlPin, SnarlViewer};
+use egui_snarl::{InPin, NodeId, OutPin, Snarl};
+use tress_graph::registry::{self, PortType};
+
+use crate::canvas::{input_names, CanvasNode};
+use crate::ports;
+use crate::state::EditorState;
+use crate::widgets::{self, ERROR_COLOR};
+
+/// Something the canvas asked for that the app carries out after the frame's canvas pass.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CanvasAction {
+    /// Add a node of this type at this canvas position.
+    Add(String, [f32; 2]),
+    /// Add a node of this type and wire it to the pins a dropped wire came from.
+    AddConnected(String, [f32; 2], DroppedFrom),
+    /// Delete these nodes.
+    Delete(BTreeSet<String>),
+    /// Duplicate these nodes.
+    Duplicate(BTreeSet<String>),
+    /// Copy these nodes.
+    Copy(BTreeSet<String>),
+    /// Paste at this canvas position.
+    Paste([f32; 2]),
+}
+
+/// Where a wire dropped on empty canvas started.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DroppedFrom {
+    /// From an output pin: (node id, output name).
+    Output(String, Option<String>),
+    /// From an input pin: (node id, input name).
+    Input(String, String),
+}
+
+/// The viewer for one frame: it borrows the state to read values and apply edits.
+pub struct Viewer<'a> {
+    /// The editor state (document, diagnostics).
+    pub state: &'a mut EditorState,
+    /// Lobe swatch textures by node id.
+    pub swatches: &'a BTreeMap<String, egui::TextureHandle>,
+    /// Actions for the app to apply after the canvas pass.
+    pub actions: Vec<CanvasAction>,
+}
+
+fn node_def<'s>(snarl: &'s Snarl<CanvasNode>, n: NodeId) -> (&'s CanvasNode, Option<&'static registry::NodeType>) {
+    let c = &snarl[n];
+    (c, registry::find(&c.kind))
+}
+
+/// The node types the palette and the add menus offer, grouped by category in registry order.
+pub fn palette_groups(filter: &str) -> Vec<(&'static str, Vec<&'static registry::NodeType>)> {
+    let f = filter.trim().to_lowercase();
+    let mut out: Vec<(&'static str, Vec<&'static registry::NodeType>)> = Vec::new();
+    for t in registry::node_types() {
+        let hit = f.is_empty()
+            || t.name.to_lowercase().contains(&f)
+            || t.category.to_lowercase().contains(&f)
+            || t.doc.to_lowercase().contains(&f);
+        if !hit {
+            continue;
+        }
+        match out.iter_mut().find(|(c, _)| *c == t.category) {
+            Some((_, v)) => v.push(t),
+            None => out.push((t.category, vec![t])),
+        }
+    }
+    out
+}
+
+/// A node type's display title ("r_lobe" → "R lobe").
+pub fn pretty_kind(kind: &str) -> String {
+    let s = kind.replace('_', " ");
+    match kind {
+        "r_lobe" => "R lobe".into(),
+        "tt_lobe" => "TT lobe".into(),
+        "trt_lobe" => "TRT lobe".into(),
+        _ => {
+            let mut c = s.chars();
+            match c.next() {
+                Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+                None => s,
+            }
+        }
+    }
+}
+
+impl SnarlViewer<CanvasNode> for Viewer<'_> {
+    fn title(&mut self, node: &CanvasNode) -> String {
+        format!("{} · {}", pretty_kind(&node.kind), node.id)
+    }
+
+    fn show_header(
+        &mut self,
+        node: NodeId,
+        _inputs: &[InPin],
+        _outputs: &[OutPin],
+        ui: &mut Ui,
+        snarl: &mut Snarl<CanvasNode>,
+    ) {
+        let (c, t) = node_def(snarl, node);
+        let errors: Vec<String> = self
+            .state
+            .node_diagnostics(&c.id)
+            .filter(|d| d.input.is_none())
+            .map(|d| d.message.clone())
+            .collect();
+        let any_error = self.state.node_diagnostics(&c.id).next().is_some();
+        ui.horizontal(|ui| {
+            let title = RichText::new(pretty_kind(&c.kind)).strong();
+            let title = if any_error { title.color(ERROR_COLOR) } else { title };
+            let r = ui.label(title);
+            if let Some(t) = t {
+                r.on_hover_text(t.doc);
+            } else {
+                r.on_hover_text("unknown node type");
+            }
+            ui.label(RichText::new(&c.id).weak().small());
+            if !errors.is_empty() {
+                ui.colored_label(ERROR_COLOR, "⚠").on_hover_text(errors.join("\n"));
+            }
+        });
+    }
+
+    fn node_frame(
+        &mut self,
+        default: egui::Frame,
+        node: NodeId,
+        _inputs: &[InPin],
+        _outputs: &[OutPin],
+        snarl: &Snarl<CanvasNode>,
+    ) -> egui::Frame {
+        let c = &snarl[node];
+        if self.state.node_diagnostics(&c.id).next().is_some() {
+            default.stroke(egui::Stroke::new(1.5, ERROR_COLOR))
+        } else {
+            default
+        }
+    }
+
+    fn inputs(&mut self, node: &CanvasNode) -> usize {
+        input_names(&self.state.doc, &node.id).len()
+    }
+
+    fn outputs(&mut self, node: &CanvasNode) -> usize {
+        registry::find(&node.kind).map_or(0, |t| t.outputs.len())
+    }
+
+    fn show_input(
+        &mut self,
+        pin: &InPin,
+        ui: &mut Ui,
+        snarl: &mut Snarl<CanvasNode>,
+    ) -> impl SnarlPin + 'static {
+        let (c, t) = node_def(snarl, pin.id.node);
+        let id = c.id.clone();
+        let names = input_names(&self.state.doc, &id);
+        let name = names.get(pin.id.input).cloned().unwrap_or_default();
+        let def = t.and_then(|t| t.input(&name));
+        let has_errors = self.state.input_diagnostics(&id, &name).next().is_some();
+        ui.horizontal(|ui| {
+            let label = RichText::new(&name);
+            let label = if has_errors { label.color(ERROR_COLOR) } else { label };
+            let r = ui.label(label);
+            if let Some(d) = def {
+                r.on_hover_text(format!("{}\n({})", d.doc, d.ty.describe()));
+            }
+            match def {
+                Some(d) if !widgets::is_linked(self.state, &id, &name) && d.ty.accepts_literal() => {
+                    ui.spacing_mut().slider_width = 90.0;
+                    widgets::input_widget(ui, self.state, &id, d, false);
+                }
+                Some(_) if widgets::is_linked(self.state, &id, &name) => {}
+                Some(d) => {
+                    ui.label(RichText::new(link_hint(&d.ty)).weak().italics().small());
+                }
+                None => {
+                    ui.colored_label(ERROR_COLOR, "unknown input");
+                }
+            }
+            widgets::input_errors(ui, self.state, &id, &name, false);
+        });
+        let color = def.map_or(Color32::GRAY, |d| ports::port_color(&d.ty));
+        PinInfo::circle().with_fill(color).with_wire_color(color)
+    }
+
+    fn show_output(
+        &mut self,
+        pin: &OutPin,
+        ui: &mut Ui,
+        snarl: &mut Snarl<CanvasNode>,
+    ) -> impl SnarlPin + 'static {
+        let (c, t) = node_def(snarl, pin.id.node);
+        let out = t.and_then(|t| t.outputs.get(pin.id.output));
+        let ty = ports::resolved_output_type(&self.state.doc, &c.id, out.map(|o| o.name))
+            .or(out.map(|o| o.ty));
+        if let Some(o) = out {
+            ui.label(o.name).on_hover_text(o.doc);
+        }
+        let color = ty.map_or(Color32::GRAY, |t| ports::port_color(&t));
+        PinInfo::circle().with_fill(color).with_wire_color(color)
+    }
+
+    fn has_body(&mut self, node: &CanvasNode) -> bool {
+        self.swatches.contains_key(&node.id)
+    }
+
+    fn show_body(
+        &mut self,
+        node: NodeId,
+        _inputs: &[InPin],
+        _outputs: &[OutPin],
+        ui: &mut Ui,
+        snarl: &mut Snarl<CanvasNode>,
+    ) {
+        let id = &snarl[node].id;
+        if let Some(tex) = self.swatches.get(id) {
+            ui.add(egui::Image::new(tex).fit_to_exact_size(egui::vec2(96.0, 96.0)))
+                .on_hover_text("azimuthal plot of this lobe (N′ over φ)");
+        }
+    }
+
+    fn connect(&mut self, from: &OutPin, to: &InPin, snarl: &mut Snarl<CanvasNode>) {
+        let f = snarl[from.id.node].clone();
+        let t = snarl[to.id.node].clone();
+        let outs = crate::canvas::output_names(&f.kind);
+        let output = outs
+            .get(from.id.output)
+            .filter(|_| outs.len() > 1)
+            .map(|s| s.to_string());
+        let names = input_names(&self.state.doc, &t.id);
+        let Some(input) = names.get(to.id.input) else {
+            return;
+        };
+        // The document decides; the canvas follows on the next sync.
+        let _ = self.state.connect(&f.id, output.as_deref(), &t.id, input);
+    }
+
+    fn disconnect(&mut self, _from: &OutPin, to: &InPin, snarl: &mut Snarl<CanvasNode>) {
+        let t = snarl[to.id.node].clone();
+        if let Some(input) = input_names(&self.state.doc, &t.id).get(to.id.input) {
+            self.state.disconnect(&t.id, input);
+        }
+    }
+
+    fn drop_inputs(&mut self, pin: &InPin, snarl: &mut Snarl<CanvasNode>) {
+        self.disconnect(
+            &OutPin {
+                id: egui_snarl::OutPinId {
+                    node: pin.id.node,
+                    output: 0,
+                },
+                remotes: Vec::new(),
+            },
+            pin,
+            snarl,
+        );
+    }
+
+    fn drop_outputs(&mut self, pin: &OutPin, snarl: &mut Snarl<CanvasNode>) {
+        for r in &pin.remotes {
+            let t = snarl[r.node].clone();
+            if let Some(input) = input_names(&self.state.doc, &t.id).get(r.input) {
+                self.state.disconnect(&t.id, input);
+            }
+        }
+    }
+
+    fn has_graph_menu(&mut self, _pos: egui::Pos2, _snarl: &mut Snarl<CanvasNode>) -> bool {
+        true
+    }
+
+    fn show_graph_menu(&mut self, pos: egui::Pos2, ui: &mut Ui, _snarl: &mut Snarl<CanvasNode>) {
+        ui.label(RichText::new("Add node").strong());
+        for (cat, types) in palette_groups("") {
+            ui.menu_button(cat, |ui| {
+                for t in types {
+                    if ui.button(pretty_kind(t.name)).on_hover_text(t.doc).clicked() {
+                        self.actions.push(CanvasAction::Add(t.name.to_string(), [pos.x, pos.y]));
+                        ui.close();
+                    }
+                }
+            });
+        }
+        ui.separator();
+        let can_paste = !self.state.clipboard.nodes.is_empty();
+        if ui.add_enabled(can_paste, egui::Button::new("Paste")).clicked() {
+            self.actions.push(CanvasAction::Paste([pos.x, pos.y]));
+            ui.close();
+        }
+    }
+
+    fn has_dropped_wire_menu(&mut self, _src: AnyPins, _snarl: &mut Snarl<CanvasNode>) -> bool {
+        true
+    }
+
+    fn show_dropped_wire_menu(
+        &mut self,
+        pos: egui::Pos2,
+        ui: &mut Ui,
+        src: AnyPins,
+        snarl: &mut Snarl<CanvasNode>,
+    ) {
+        // Offer only node types that can connect to the dragged pin.
+        let from = match src {
+            AnyPins::Out(pins) => pins.first().map(|p| {
+                let c = &snarl[p.node];
+                let outs = crate::canvas::output_names(&c.kind);
+                let out = outs.get(p.output).filter(|_| outs.len() > 1).map(|s| s.to_string());
+                DroppedFrom::Output(c.id.clone(), out)
+            }),
+            AnyPins::In(pins) => pins.first().and_then(|p| {
+                let c = &snarl[p.node];
+                input_names(&self.state.doc, &c.id)
+                    .get(p.input)
+                    .map(|i| DroppedFrom::Input(c.id.clone(), i.clone()))
+            }),
+        };
+        let Some(from) = from else { return };
+        ui.label(RichText::new("Add and connect").strong());
+        let mut any = false;
+        for t in registry::node_types() {
+            if dropped_wire_fits(self.state, &from, t) {
+                any = true;
+                if ui.button(pretty_kind(t.name)).on_hover_text(t.doc).clicked() {
+                    self.actions.push(CanvasAction::AddConnected(
+                        t.name.to_string(),
+                        [pos.x, pos.y],
+                        from.clone(),
+                    ));
+                    ui.close();
+                }
+            }
+        }
+        if !any {
+            ui.label("no node type fits this pin");
+        }
+    }
+
+    fn has_node_menu(&mut self, _node: &CanvasNode) -> bool {
+        true
+    }
+
+    fn show_node_menu(
+        &mut self,
+        node: NodeId,
+        _inputs: &[InPin],
+        _outputs: &[OutPin],
+        ui: &mut Ui,
+        snarl: &mut Snarl<CanvasNode>,
+    ) {
+        let id = snarl[node].id.clone();
+        // Act on the selection when the clicked node is part of it, else on this node.
+        let set: BTreeSet<String> = if self.state.selection.contains(&id) {
+            self.state.selection.clone()
+        } else {
+            [id.clone()].into()
+        };
+        ui.label(RichText::new(&id).strong());
+        if ui.button("Duplicate").clicked() {
+            self.actions.push(CanvasAction::Duplicate(set.clone()));
+            ui.close();
+        }
+        if ui.button("Copy").clicked() {
+            self.actions.push(CanvasAction::Copy(set.clone()));
+            ui.close();
+        }
+        if ui.button("Delete").clicked() {
+            self.actions.push(CanvasAction::Delete(set));
+            ui.close();
+        }
+    }
+}
+
+/// Whether node type `t` has a port that the dropped wire could connect to.
+pub fn dropped_wire_fits(state: &EditorState, from: &DroppedFrom, t: &registry::NodeType) -> bool {
+    match from {
+        DroppedFrom::Output(id, out) => {
+            let Some(ty) = ports::resolved_output_type(&state.doc, id, out.as_deref()) else {
+                return false;
+            };
+            t.inputs.iter().any(|i| ports::compatible(&ty, &i.ty).is_ok())
+        }
+        DroppedFrom::Input(id, input) => {
+            let Some(def) = state.node_type(id).and_then(|nt| nt.input(input)) else {
+                return false;
+            };
+            t.outputs.iter().any(|o| {
+                let oty = if o.ty == PortType::Value { PortType::Float } else { o.ty };
+                ports::compatible(&oty, &def.ty).is_ok()
+            })
+        }
+    }
+}
+
+fn link_hint(t: &PortType) -> String {
+    match t {
+        PortType::Lobe(k) => format!("wire a {} lobe", k.label()),
+        PortType::Multiple => "wire dual scattering".into(),
+        PortType::Coupling => "wire a coupling".into(),
+        _ => "wire".into(),
+    }
+}
