@@ -20,7 +20,9 @@ use tress_shading::dual::{AfcMaterial, MultipleParams};
 use tress_shading::energy::Normalization;
 use tress_shading::hash::unit_random;
 use tress_shading::material::Material;
-use tress_shading::physical::{sigma_a_from_concentration, sigma_a_from_reflectance, PhysicalParams};
+use tress_shading::physical::{
+    sigma_a_from_concentration, sigma_a_from_reflectance, PhysicalParams,
+};
 
 /// The shading context a graph may depend on (pinned by issue 4).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -197,9 +199,12 @@ fn hash32(mut x: u32) -> u32 {
 #[inline(always)]
 fn lattice(seed: u32, x: i32, y: i32, z: i32) -> f32 {
     let h = hash32(
-        seed ^ hash32((x as u32).wrapping_mul(0x8da6_b343) ^ hash32(
-            (y as u32).wrapping_mul(0xd816_3841) ^ (z as u32).wrapping_mul(0xcb1a_b31f),
-        )),
+        seed ^ hash32(
+            (x as u32).wrapping_mul(0x8da6_b343)
+                ^ hash32(
+                    (y as u32).wrapping_mul(0xd816_3841) ^ (z as u32).wrapping_mul(0xcb1a_b31f),
+                ),
+        ),
     );
     (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
@@ -454,7 +459,10 @@ fn multiple_of(m: &mut Material) -> Option<&mut MultipleParams> {
 fn write_field(m: &mut Material, f: Field, v: Vec3) {
     use Field::*;
     match f {
-        Color(set, k) | Intensity(set, k) | Shift(set, k) | Width(set, k)
+        Color(set, k)
+        | Intensity(set, k)
+        | Shift(set, k)
+        | Width(set, k)
         | AzimuthalWidth(set, k) => {
             let Some(p) = lobes_of(m, set) else { return };
             let x = v.x;
@@ -956,7 +964,11 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 return;
             }
         };
-        let n_out = if t.name == "strand_info" { 3 } else { t.outputs.len() };
+        let n_out = if t.name == "strand_info" {
+            3
+        } else {
+            t.outputs.len()
+        };
         let outs = self.emit(op, n_out, deps);
         self.outs[i] = Some(outs);
     }
@@ -972,7 +984,9 @@ impl<'a, 'd> Compiler<'a, 'd> {
         let base = self.reg_count as u16;
         self.reg_count += n_out;
         self.ops.push(rebase(op, base));
-        (0..n_out).map(|k| (Src::Reg(base + k as u16), deps)).collect()
+        (0..n_out)
+            .map(|k| (Src::Reg(base + k as u16), deps))
+            .collect()
     }
 
     /// Sets `field` from input `name` of node `i`: constants go into the template, varying
@@ -1040,10 +1054,22 @@ impl<'a, 'd> Compiler<'a, 'd> {
         if kind != LobeKind::Glints || self.node(n).inputs.contains_key("color") {
             self.assign(m, &l("color"), Field::Color(set, kind), n, "color");
         }
-        self.assign(m, &l("intensity"), Field::Intensity(set, kind), n, "intensity");
+        self.assign(
+            m,
+            &l("intensity"),
+            Field::Intensity(set, kind),
+            n,
+            "intensity",
+        );
         match kind {
             LobeKind::Glints => {
-                self.assign(m, &l("azimuthal_width"), Field::AzimuthalWidth(set, kind), n, "azimuthal_width");
+                self.assign(
+                    m,
+                    &l("azimuthal_width"),
+                    Field::AzimuthalWidth(set, kind),
+                    n,
+                    "azimuthal_width",
+                );
                 self.assign(m, &l("angle_min"), Field::AngleMin(set), n, "angle_min");
                 self.assign(m, &l("angle_max"), Field::AngleMax(set), n, "angle_max");
                 self.assign(m, &format!("{prefix}seed"), Field::Seed(set), n, "seed");
@@ -1052,7 +1078,13 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 self.assign(m, &l("shift"), Field::Shift(set, kind), n, "shift");
                 self.assign(m, &l("width"), Field::Width(set, kind), n, "width");
                 if kind == LobeKind::Tt {
-                    self.assign(m, &l("azimuthal_width"), Field::AzimuthalWidth(set, kind), n, "azimuthal_width");
+                    self.assign(
+                        m,
+                        &l("azimuthal_width"),
+                        Field::AzimuthalWidth(set, kind),
+                        n,
+                        "azimuthal_width",
+                    );
                 }
             }
         }
@@ -1091,7 +1123,9 @@ impl<'a, 'd> Compiler<'a, 'd> {
         let t = self.ty(out);
         let mut mirror_lobes = false;
         let mut m = if t.name == "physical_hair" {
-            let multiple = self.link_of(out, "multiple").map(|_| MultipleParams::default());
+            let multiple = self
+                .link_of(out, "multiple")
+                .map(|_| MultipleParams::default());
             let mut m = Material::Physical {
                 params: PhysicalParams::default(),
                 multiple,
@@ -1102,7 +1136,9 @@ impl<'a, 'd> Compiler<'a, 'd> {
             }
             m
         } else {
-            let multiple = self.link_of(out, "multiple").map(|_| MultipleParams::default());
+            let multiple = self
+                .link_of(out, "multiple")
+                .map(|_| MultipleParams::default());
             let mut m = Material::Afc(AfcMaterial {
                 single: AfcParams::default(),
                 multiple,
@@ -1338,7 +1374,10 @@ mod tests {
         // A 120° hue rotation turns red into green.
         let (h, s, v) = rgb_to_hsv(Vec3::new(1.0, 0.0, 0.0));
         let g = hsv_to_rgb(h + 1.0 / 3.0, s, v);
-        assert!((g - Vec3::new(0.0, 1.0, 0.0)).abs().max_element() < 1e-5, "{g}");
+        assert!(
+            (g - Vec3::new(0.0, 1.0, 0.0)).abs().max_element() < 1e-5,
+            "{g}"
+        );
     }
 
     #[test]
@@ -1353,7 +1392,13 @@ mod tests {
             seen_lo = seen_lo.min(a);
             seen_hi = seen_hi.max(a);
         }
-        assert!(seen_hi - seen_lo > 0.5, "noise barely varies: {seen_lo}..{seen_hi}");
-        assert_ne!(value_noise(Vec3::splat(0.5), 1, 1), value_noise(Vec3::splat(0.5), 2, 1));
+        assert!(
+            seen_hi - seen_lo > 0.5,
+            "noise barely varies: {seen_lo}..{seen_hi}"
+        );
+        assert_ne!(
+            value_noise(Vec3::splat(0.5), 1, 1),
+            value_noise(Vec3::splat(0.5), 2, 1)
+        );
     }
 }

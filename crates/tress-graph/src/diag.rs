@@ -180,7 +180,10 @@ fn find_location(text: &str, id: &str, input: Option<&str>) -> Option<usize> {
     // follow "id" within the object, so search from the object's opening brace.
     let obj_start = text[..node_at].rfind('{').unwrap_or(0);
     let next = find_key(text, "id", node_at + 4, text.len()).unwrap_or(text.len());
-    let obj_end = text[..next].rfind('{').filter(|&e| e > node_at).unwrap_or(next);
+    let obj_end = text[..next]
+        .rfind('{')
+        .filter(|&e| e > node_at)
+        .unwrap_or(next);
     find_key(text, input, obj_start, obj_end).or(Some(node_at))
 }
 
@@ -201,12 +204,25 @@ pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// The candidate nearest to `name`, when it is near enough to be a plausible typo.
-pub(crate) fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub(crate) fn nearest<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let lower = name.to_ascii_lowercase();
+    let candidates: Vec<&'a str> = candidates.into_iter().collect();
+    // A typed prefix ("mul" for "multiply") beats a short edit distance ("min").
+    if lower.len() >= 2 {
+        if let Some(c) = candidates
+            .iter()
+            .find(|c| c.starts_with(&lower) && **c != lower)
+        {
+            return Some(c);
+        }
+    }
     candidates
         .into_iter()
         .map(|c| (edit_distance(&lower, c), c))
-        .filter(|&(d, c)| d <= (c.len().max(name.len()) / 2).max(2) || c.starts_with(&lower))
+        .filter(|&(d, c)| d <= (c.len().max(name.len()) / 2).max(2))
         .min_by_key(|&(d, _)| d)
         .map(|(_, c)| c)
 }

@@ -420,7 +420,9 @@ fn node_from_value(index: usize, item: &Value, diags: &mut Diagnostics) -> Optio
             return None;
         }
         None => {
-            diags.push(Diagnostic::global(format!("nodes[{index}]: missing \"id\"")));
+            diags.push(Diagnostic::global(format!(
+                "nodes[{index}]: missing \"id\""
+            )));
             return None;
         }
     };
@@ -529,8 +531,6 @@ fn input_from_value(v: &Value) -> Result<InputValue, String> {
             };
             Ok(InputValue::Link { from, output })
         }
-        Value::Null => Err(
-            "null is not a value: leave the input out to take its default".into(),
-        ),
+        Value::Null => Err("null is not a value: leave the input out to take its default".into()),
     }
 }

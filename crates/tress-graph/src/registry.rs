@@ -6,7 +6,7 @@
 //! (`AfcParams::default()`, `MultipleParams::default()`, `PhysicalParams::default()`); a test
 //! checks that they stay equal.
 
-use std::f64::INFINITY as INF;
+const INF: f64 = f64::INFINITY;
 use tress_shading::afc::{
     DEFAULT_R_INTENSITY, DEFAULT_R_SHIFT_DEG, DEFAULT_R_WIDTH_DEG, DEFAULT_TRT_INTENSITY,
     DEFAULT_TT_INTENSITY,
@@ -124,6 +124,8 @@ impl PortType {
             PortType::Color => "a color".into(),
             PortType::Bool => "a boolean".into(),
             PortType::Enum(v) => format!("one of {}", quoted_list(v)),
+            PortType::Lobe(LobeKind::R) => "a link to an R lobe node".into(),
+            PortType::Lobe(LobeKind::Glints) => "a link to a glints node".into(),
             PortType::Lobe(k) => format!("a link to a {} lobe node", k.label()),
             PortType::Multiple => "a link to a dual_scattering node".into(),
             PortType::Coupling => "a link to a coupling node".into(),
@@ -304,12 +306,7 @@ const fn float(
     }
 }
 
-const fn value(
-    name: &'static str,
-    default: f64,
-    soft: (f64, f64),
-    doc: &'static str,
-) -> InputDef {
+const fn value(name: &'static str, default: f64, soft: (f64, f64), doc: &'static str) -> InputDef {
     InputDef {
         name,
         ty: PortType::Value,

@@ -73,7 +73,8 @@ impl Texture {
         if !path.is_file() {
             return Err(format!("file not found (looked for {})", path.display()));
         }
-        let img = image::open(path).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+        let img =
+            image::open(path).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
         let rgb = img.to_rgb32f();
         let (w, h) = (rgb.width() as usize, rgb.height() as usize);
         if w == 0 || h == 0 {
@@ -84,7 +85,11 @@ impl Texture {
             .map(|p| {
                 let v = Vec3::new(p.0[0], p.0[1], p.0[2]);
                 if srgb {
-                    Vec3::new(srgb_to_linear(v.x), srgb_to_linear(v.y), srgb_to_linear(v.z))
+                    Vec3::new(
+                        srgb_to_linear(v.x),
+                        srgb_to_linear(v.y),
+                        srgb_to_linear(v.z),
+                    )
                 } else {
                     v
                 }

@@ -337,7 +337,9 @@ fn fmt_bound(v: f64) -> String {
 
 fn check_number(def: &InputDef, v: f64) -> Result<(), String> {
     if !v.is_finite() {
-        return Err(format!("must be a finite number, got {v} (NaN/inf are not allowed)"));
+        return Err(format!(
+            "must be a finite number, got {v} (NaN/inf are not allowed)"
+        ));
     }
     let (lo, hi) = def.hard_range;
     if v < lo || v > hi {
