@@ -79,6 +79,43 @@ pub(crate) fn round<const N: usize>(x: [f32; N]) -> [f32; N] {
     out
 }
 
+/// atan2(y, x) in [−π, π] (Cephes' `atanf` kernel after reduction to [0, tan π/8]), within
+/// about 2e-7 rad of the exact angle; atan2(0, 0) = 0.
+#[inline(always)]
+pub(crate) fn atan2(y: f32, x: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    const TAN_PI_8: f32 = 0.414_213_57;
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ay > ax;
+    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
+    if den == 0.0 {
+        return if x.is_sign_negative() {
+            PI.copysign(y)
+        } else {
+            y
+        };
+    }
+    let z = num / den;
+    let big = z > TAN_PI_8;
+    let t = if big { (z - 1.0) / (z + 1.0) } else { z };
+    let t2 = t * t;
+    let mut p = 8.053_744_5e-2;
+    p = p * t2 - 1.387_768_5e-1;
+    p = p * t2 + 1.997_771e-1;
+    p = p * t2 - 3.333_295e-1;
+    let mut a = p * t2 * t + t;
+    if big {
+        a += FRAC_PI_4;
+    }
+    if swap {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    a.copysign(y)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,6 +159,25 @@ mod tests {
         }
         assert!(worst < 2.5e-7, "ln error {worst}");
         assert_eq!(ln([1.0f32])[0], 0.0);
+    }
+
+    #[test]
+    fn atan2_is_within_3e7_rad_of_exact() {
+        let mut worst = 0.0f64;
+        let n = 400;
+        for i in 0..n {
+            for j in 0..n {
+                let y = -2.0 + 4.0 * i as f32 / (n - 1) as f32;
+                let x = -2.0 + 4.0 * j as f32 / (n - 1) as f32;
+                let got = atan2(y, x) as f64;
+                let want = (y as f64).atan2(x as f64);
+                worst = worst.max((got - want).abs());
+            }
+        }
+        assert!(worst < 3e-7, "atan2 error {worst}");
+        assert_eq!(atan2(0.0, 0.0), 0.0);
+        assert_eq!(atan2(0.0, -1.0), std::f32::consts::PI);
+        assert_eq!(atan2(1e-30, 1.0), 1e-30);
     }
 
     #[test]

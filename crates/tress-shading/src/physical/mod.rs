@@ -457,8 +457,9 @@ pub struct PhysicalHair {
     v: [f32; LOBE_COUNT],
     /// 1/v_p.
     inv_v: [f32; LOBE_COUNT],
-    /// pbrt's `v <= .1`: M_p in log form.
-    log_form: [bool; LOBE_COUNT],
+    /// pbrt's `v <= .1` (M_p in log form) as 1.0, else 0.0: an f32 lane mask, so that the
+    /// lane loops vectorize.
+    log_form: [f32; LOBE_COUNT],
     /// Log form: 0.6931 + ln(1/(2v)). Direct form: 1/(2v sinh(1/v)).
     mp_k: [f32; LOBE_COUNT],
     /// e^(−2/v), for sampling M_p.
@@ -491,7 +492,7 @@ impl PhysicalHair {
         let root_v0 = 0.726 * bm + 0.812 * bm * bm + 3.7 * bm.powi(20);
         let v0 = root_v0 * root_v0;
         let v = [v0, 0.25 * v0, 4.0 * v0, 4.0 * v0];
-        let log_form = v.map(|v| v <= 0.1);
+        let log_form = v.map(|v| if v <= 0.1 { 1.0 } else { 0.0 });
         // pbrt writes ln 2 as 0.6931; kept to match its numbers.
         #[allow(clippy::approx_constant)]
         const LN2_PBRT: f32 = 0.6931;
@@ -686,7 +687,7 @@ impl PhysicalHair {
         let sin_i = wi.x;
         let cos_i = safe_sqrt(1.0 - sin_i * sin_i);
         // φ = φ_i − φ_o in one atan2 of the azimuthal cross and dot products.
-        let phi = (wo.y * wi.z - wo.z * wi.y).atan2(wo.y * wi.y + wo.z * wi.z);
+        let phi = lanes::atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z);
         let geo = self.outgoing(sin_o, cos_o);
 
         // One batch of exponentials: the three logistics' e^(−|Δφ|/s) and T per channel.
@@ -716,7 +717,6 @@ impl PhysicalHair {
         let mut ss = [0.0f32; 4];
         let mut a = [0.0f32; 4];
         let mut i0 = [0.0f32; 4];
-        let mut big = [false; 4];
         let mut larg = [0.0f32; 4];
         for l in 0..4 {
             let sin_op = sin_o * self.tilt_cos[l] + cos_o * self.tilt_sin[l];
@@ -726,8 +726,7 @@ impl PhysicalHair {
             a[l] = cc[l] * self.inv_v[l];
             i0[l] = i0_series(a[l]);
             // pbrt's log I0 switches to its asymptote above 12.
-            big[l] = self.log_form[l] && a[l] > 12.0;
-            larg[l] = if big[l] { a[l] } else { i0[l] };
+            larg[l] = if a[l] > 12.0 { a[l] } else { i0[l] };
         }
         let lg = lanes::ln(larg);
         let mut ex = [0.0f32; 4];
@@ -738,13 +737,10 @@ impl PhysicalHair {
             // so that its large terms cancel exactly.
             let asym = (cc[l] - ss[l] - 1.0) * iv + 0.5 * (-LN_2PI - lg[l] + 0.125 / a[l]);
             let series = lg[l] - (ss[l] + 1.0) * iv;
-            let log_e = if big[l] { asym } else { series } + self.mp_k[l];
-            ex[l] = if self.log_form[l] { log_e } else { -ss[l] * iv };
-            mul[l] = if self.log_form[l] {
-                1.0
-            } else {
-                i0[l] * self.mp_k[l]
-            };
+            let log_e = if a[l] > 12.0 { asym } else { series } + self.mp_k[l];
+            let log_form = self.log_form[l] != 0.0;
+            ex[l] = if log_form { log_e } else { -ss[l] * iv };
+            mul[l] = if log_form { 1.0 } else { i0[l] * self.mp_k[l] };
         }
         let mp = lanes::exp(ex);
 
