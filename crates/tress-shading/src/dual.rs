@@ -457,6 +457,7 @@ const A_MAX: f32 = 0.9999;
 ///
 /// Inputs are clamped to the physical range (ā ≥ 0, ā_f + ā_b ≤ 1, variances ≥ 0) so that
 /// beyond-physical parameters stay finite.
+#[inline]
 pub fn back_scatter_terms(
     a_f: f32,
     a_b: f32,
@@ -475,10 +476,12 @@ pub fn back_scatter_terms(
     let ab3 = ab2 * ab;
     let one = 1.0 - af2;
     let one2 = one * one;
-    let one3 = one2 * one;
-    let big_a = ab * af2 / one + ab3 * af2 / one3;
-    let delta =
-        alpha_b * (1.0 - 2.0 * ab2 / one2) + alpha_f * (2.0 * one2 + 4.0 * af2 * ab2) / one3;
+    let inv_one = 1.0 / one;
+    let inv_one2 = inv_one * inv_one;
+    let inv_one3 = inv_one2 * inv_one;
+    let big_a = ab * af2 * inv_one + ab3 * af2 * inv_one3;
+    let delta = alpha_b * (1.0 - 2.0 * ab2 * inv_one2)
+        + alpha_f * (2.0 * one2 + 4.0 * af2 * ab2) * inv_one3;
     let lead = 1.0 + d_b * af2;
     let den = ab + ab3 * (2.0 * bf2.sqrt() + 3.0 * bb2.sqrt());
     let sigma = if den > 1e-30 {
@@ -630,6 +633,7 @@ impl DualAfc {
     }
 
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
+    #[inline]
     pub fn terms(&self, theta_i: f32) -> DualTerms {
         with_back_terms(self.attenuations(theta_i), self.d_b)
     }
@@ -696,6 +700,7 @@ impl DualAfc {
 
 /// ā_f, ā_b (normalized), mean shifts and variances from per-lobe backward and forward
 /// integrals (weights included): each lobe counts by its share of the integral per channel.
+#[inline]
 fn combine_lobes(
     back: &[Rgb],
     fwd: &[Rgb],
@@ -715,15 +720,17 @@ fn combine_lobes(
         vf += fwd[k] * var[k];
     }
     let scale = normalization_scale(eb + ef, mode);
-    let safe = |v: Rgb, e: Rgb| map3(v, e, |v, e| if e.abs() > 1e-30 { v / e } else { 0.0 });
+    // A channel without energy has no mean: 0 (its lobes are 0 anyway).
+    let inv = |e: Rgb| map3(e, e, |e, _| if e.abs() > 1e-30 { 1.0 / e } else { 0.0 });
+    let (inv_f, inv_b) = (inv(ef), inv(eb));
     DualTerms {
         scale,
         a_f: ef * scale,
         a_b: eb * scale,
-        alpha_f: safe(sf, ef),
-        alpha_b: safe(sb, eb),
-        beta_f2: safe(vf, ef),
-        beta_b2: safe(vb, eb),
+        alpha_f: sf * inv_f,
+        alpha_b: sb * inv_b,
+        beta_f2: vf * inv_f,
+        beta_b2: vb * inv_b,
         big_a_b: Vec3::ZERO,
         delta_b: Vec3::ZERO,
         sigma_b: Vec3::ZERO,
@@ -731,6 +738,7 @@ fn combine_lobes(
 }
 
 /// `t` with A_b, Δ_b, σ_b filled in per channel.
+#[inline]
 fn with_back_terms(mut t: DualTerms, d_b: f32) -> DualTerms {
     let per_channel = |c: usize| {
         back_scatter_terms(
@@ -980,6 +988,11 @@ impl PhysicalTables {
                     var: [0.0; 4],
                     scatter: [Vec3::ZERO; 4],
                 };
+                // The θ_i line's moments per lobe: ∫ S cos θ_i, θ_h mean and variance, peak.
+                let mut ratio = [0f64; 4];
+                let mut peak_at = [0f64; 4];
+                let mut peak_value = [0f64; 4];
+                let mut l_int = [0f32; 4];
                 for lobe in 0..4 {
                     let (mut m0, mut m1, mut m2) = (0f64, 0f64, 0f64);
                     let mut peak = (0usize, 0f64);
@@ -998,36 +1011,76 @@ impl PhysicalTables {
                         continue;
                     }
                     let mean = m1 / m0;
+                    let var = (m2 / m0 - mean * mean).max(0.0);
                     row.shift[lobe] = mean as f32;
-                    row.var[lobe] = (m2 / m0 - mean * mean).max(0.0) as f32;
-                    // ∫ M_p cos θ_i dθ_i / M_p(θ_peak), the same for every channel and h.
-                    let ratio = m0 / peak.1;
-                    let ti0 = theta_nodes[peak.0].0;
-                    let (mut back, mut fwd) = ([0f64; 3], [0f64; 3]);
+                    row.var[lobe] = var as f32;
+                    let width = var
+                        .sqrt()
+                        .max(f64::from(crate::afc::MIN_WIDTH_DEG).to_radians());
+                    let l = crate::energy::longitudinal_integral(mean, width, theta_o);
+                    // ∫ M_p cos θ_i dθ_i / M_p(θ_peak): the same for every channel and h.
+                    ratio[lobe] = m0 / peak.1;
+                    peak_at[lobe] = theta_nodes[peak.0].0;
+                    peak_value[lobe] = peak.1;
+                    l_int[lobe] = l as f32;
+                }
+                // The φ lines through −θ_o serve every lobe whose M_p there is at least 1e-3
+                // of its peak (the common case); the others get a line through their own peak.
+                let ti_common = -theta_o;
+                let mut common = [0f64; 4];
+                for phi in [0.0, 0.5 * P, -0.5 * P, P] {
+                    let s = center.eval(wo, dir_f32(ti_common, phi));
+                    for (c, v) in common.iter_mut().zip(s.lobes) {
+                        *c += f64::from(v.x + v.y + v.z);
+                    }
+                }
+                let mut line_at = [None; 4];
+                for lobe in 0..4 {
+                    if ratio[lobe] == 0.0 {
+                        continue;
+                    }
+                    if common[lobe] >= 1e-3 * peak_value[lobe] {
+                        ratio[lobe] *= peak_value[lobe] / common[lobe];
+                        line_at[lobe] = Some(ti_common);
+                    } else {
+                        line_at[lobe] = Some(peak_at[lobe]);
+                    }
+                }
+                let mut lines: Vec<f64> = line_at.iter().flatten().copied().collect();
+                lines.sort_by(f64::total_cmp);
+                lines.dedup();
+                for ti0 in lines {
+                    let (mut back, mut fwd) = ([[0f64; 3]; 4], [[0f64; 3]; 4]);
                     for (hair, wh) in &hairs {
                         for &(phi, wp) in &phi_nodes {
-                            let v = hair.eval(wo, dir_f32(ti0, phi)).lobes[lobe];
+                            let s = hair.eval(wo, dir_f32(ti0, phi));
                             let acc = if phi.abs() < 0.5 * P {
                                 &mut back
                             } else {
                                 &mut fwd
                             };
-                            for c in 0..3 {
-                                acc[c] += wh * wp * f64::from(v[c]);
+                            for (a, v) in acc.iter_mut().zip(s.lobes) {
+                                for c in 0..3 {
+                                    a[c] += wh * wp * f64::from(v[c]);
+                                }
                             }
                         }
                     }
-                    // Average over h uniform on [−1, 1]: ∫ dh / 2.
-                    let k = (0.5 * ratio) as f32;
-                    row.back[lobe] = Vec3::new(back[0] as f32, back[1] as f32, back[2] as f32) * k;
-                    row.forward[lobe] = Vec3::new(fwd[0] as f32, fwd[1] as f32, fwd[2] as f32) * k;
-                    let width = (m2 / m0 - mean * mean)
-                        .max(0.0)
-                        .sqrt()
-                        .max(f64::from(crate::afc::MIN_WIDTH_DEG).to_radians());
-                    let l = crate::energy::longitudinal_integral(mean, width, theta_o);
-                    if l > 0.0 {
-                        row.scatter[lobe] = row.forward[lobe] / (PI * l as f32);
+                    for lobe in 0..4 {
+                        if line_at[lobe] != Some(ti0) {
+                            continue;
+                        }
+                        // Average over h uniform on [−1, 1]: ∫ dh / 2.
+                        let k = 0.5 * ratio[lobe];
+                        let v = |a: [f64; 3]| Vec3::new(a[0] as f32, a[1] as f32, a[2] as f32);
+                        row.back[lobe] = v(back[lobe]) * k as f32;
+                        row.forward[lobe] = v(fwd[lobe]) * k as f32;
+                        let l = l_int[lobe];
+                        row.scatter[lobe] = if l > 0.0 {
+                            row.forward[lobe] / (PI * l)
+                        } else {
+                            Vec3::ZERO
+                        };
                     }
                 }
                 row
