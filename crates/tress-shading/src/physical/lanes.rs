@@ -116,6 +116,31 @@ pub(crate) fn atan2(y: f32, x: f32) -> f32 {
     a.copysign(y)
 }
 
+/// asin x for x in [−1, 1] (Cephes' `asinf`), within about 2e-7 rad of the exact angle.
+#[inline(always)]
+pub(crate) fn asin(x: f32) -> f32 {
+    let a = x.abs().min(1.0);
+    let far = a > 0.5;
+    let (z, w) = if far {
+        let z = 0.5 * (1.0 - a);
+        (z, z.sqrt())
+    } else {
+        (a * a, a)
+    };
+    let mut p = 4.216_32e-2;
+    p = p * z + 2.418_131_2e-2;
+    p = p * z + 4.547_002_6e-2;
+    p = p * z + 7.495_300_3e-2;
+    p = p * z + 1.666_675_2e-1;
+    let r = p * z * w + w;
+    let r = if far {
+        std::f32::consts::FRAC_PI_2 - 2.0 * r
+    } else {
+        r
+    };
+    r.copysign(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -178,6 +203,19 @@ mod tests {
         assert_eq!(atan2(0.0, 0.0), 0.0);
         assert_eq!(atan2(0.0, -1.0), std::f32::consts::PI);
         assert_eq!(atan2(1e-30, 1.0), 1e-30);
+    }
+
+    #[test]
+    fn asin_is_within_3e7_rad_of_exact() {
+        let mut worst = 0.0f64;
+        let n = 100_000;
+        for i in 0..=n {
+            let x = -1.0 + 2.0 * i as f32 / n as f32;
+            worst = worst.max((asin(x) as f64 - (x as f64).asin()).abs());
+        }
+        assert!(worst < 3e-7, "asin error {worst}");
+        assert_eq!(asin(0.0), 0.0);
+        assert_eq!(asin(1.0), std::f32::consts::FRAC_PI_2);
     }
 
     #[test]

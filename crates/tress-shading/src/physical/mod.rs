@@ -643,7 +643,7 @@ impl PhysicalHair {
         let sin_gt = self.h * cos_o / safe_sqrt(self.eta2 - sin_o * sin_o);
         let cos_gt = safe_sqrt(1.0 - sin_gt * sin_gt);
         Outgoing {
-            gamma_t: safe_asin(sin_gt),
+            gamma_t: lanes::asin(sin_gt),
             path: 2.0 * cos_gt / cos_t,
         }
     }
@@ -690,27 +690,6 @@ impl PhysicalHair {
         let phi = lanes::atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z);
         let geo = self.outgoing(sin_o, cos_o);
 
-        // One batch of exponentials: the three logistics' e^(−|Δφ|/s) and T per channel.
-        let phis = self.phi_p(geo.gamma_t);
-        let mut d = [0.0f32; 3];
-        for l in 0..3 {
-            d[l] = phi - phis[l];
-        }
-        let k = lanes::round(d.map(|x| x * (1.0 / TWO_PI)));
-        let mut x8 = [0.0f32; 8];
-        for l in 0..3 {
-            // Δφ wrapped to [−π, π].
-            let dw = (d[l] - TWO_PI * k[l]).clamp(-PI, PI);
-            x8[l] = -dw.abs() * self.inv_s;
-        }
-        let sx = -self.sigma_a * geo.path;
-        x8[4] = sx.x;
-        x8[5] = sx.y;
-        x8[6] = sx.z;
-        let e8 = lanes::exp(x8);
-        let t = Vec3::new(e8[4], e8[5], e8[6]);
-        let ap = self.ap(cos_o, t);
-
         // M_p of the four lobes, lane by lane; the scale tilt rotates θ_o by −2α (R),
         // +α (TT), +4α (TRT) through pbrt's double-angle terms, and not for the residual.
         let mut cc = [0.0f32; 4];
@@ -729,7 +708,10 @@ impl PhysicalHair {
             larg[l] = if a[l] > 12.0 { a[l] } else { i0[l] };
         }
         let lg = lanes::ln(larg);
-        let mut ex = [0.0f32; 4];
+
+        // One batch of exponentials, lanes 0..4: M_p's exponent; 4..7: the logistics'
+        // e^(−|Δφ|/s); 8..11: −σ_a·path for T per channel.
+        let mut x = [0.0f32; 12];
         let mut mul = [0.0f32; 4];
         for l in 0..4 {
             let iv = self.inv_v[l];
@@ -739,18 +721,31 @@ impl PhysicalHair {
             let series = lg[l] - (ss[l] + 1.0) * iv;
             let log_e = if a[l] > 12.0 { asym } else { series } + self.mp_k[l];
             let log_form = self.log_form[l] != 0.0;
-            ex[l] = if log_form { log_e } else { -ss[l] * iv };
+            x[l] = if log_form { log_e } else { -ss[l] * iv };
             mul[l] = if log_form { 1.0 } else { i0[l] * self.mp_k[l] };
         }
-        let mp = lanes::exp(ex);
+        let phis = self.phi_p(geo.gamma_t);
+        for l in 0..3 {
+            let d = phi - phis[l];
+            // Δφ wrapped to [−π, π].
+            let k = lanes::round([d * (1.0 / TWO_PI)])[0];
+            let dw = (d - TWO_PI * k).clamp(-PI, PI);
+            x[4 + l] = -dw.abs() * self.inv_s;
+        }
+        let sx = -self.sigma_a * geo.path;
+        x[8] = sx.x;
+        x[9] = sx.y;
+        x[10] = sx.z;
+        let e = lanes::exp(x);
+        let ap = self.ap(cos_o, Vec3::new(e[8], e[9], e[10]));
 
         let mut mn = [0.0f32; 4];
         for l in 0..3 {
-            let e = e8[l];
-            let q = 1.0 + e;
-            mn[l] = mp[l] * mul[l] * (e * self.np_norm / (q * q));
+            let en = e[4 + l];
+            let q = 1.0 + en;
+            mn[l] = e[l] * mul[l] * (en * self.np_norm / (q * q));
         }
-        mn[RESIDUAL] = mp[RESIDUAL] * mul[RESIDUAL] * (0.5 / PI);
+        mn[RESIDUAL] = e[RESIDUAL] * mul[RESIDUAL] * (0.5 / PI);
         Terms { ap, mn }
     }
 }
