@@ -710,8 +710,27 @@ pub fn generate(params: &GroomParams) -> Groom {
         guide_count: guides,
         grid: &grid,
     };
-    for (i, out) in points.chunks_exact_mut(n).enumerate() {
-        ctx.strand(i, out);
+    // Strands are independent (each has its own random stream), so splitting them over
+    // threads gives the same bytes as one thread.
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(8);
+    let per = count.div_ceil(threads).max(2048);
+    if threads == 1 || count <= per {
+        for (i, out) in points.chunks_exact_mut(n).enumerate() {
+            ctx.strand(i, out);
+        }
+    } else {
+        std::thread::scope(|scope| {
+            for (c, chunk) in points.chunks_mut(per * n).enumerate() {
+                let ctx = &ctx;
+                scope.spawn(move || {
+                    for (j, out) in chunk.chunks_exact_mut(n).enumerate() {
+                        ctx.strand(c * per + j, out);
+                    }
+                });
+            }
+        });
     }
     let offsets: Vec<u32> = (0..=count).map(|i| (i * n) as u32).collect();
     let root_uv: Vec<Vec2> = (0..count)

@@ -721,9 +721,26 @@ fn range_of(v: impl Iterator<Item = f32>) -> Option<(f32, f32)> {
     })
 }
 
-/// A human-readable summary for `tress hair info`: counts, arrays present (defaults for the
+/// The summary `tress hair info` prints for a file already read: `strands` from [`read`] and
+/// the same `bytes` (see [`describe_hair`]; falls back to the strand set's counts and bounds if
+/// the bytes do not parse).
+pub fn describe(strands: &StrandSet, bytes: &[u8]) -> String {
+    match HairFile::parse(bytes) {
+        Ok(f) => describe_hair(&f),
+        Err(e) => {
+            let (lo, hi) = strands.bounds();
+            format!(
+                "hairs:        {}\npoints:       {}\nbounds:       {lo} .. {hi}\n(header unreadable: {e})\n",
+                strands.strand_count(),
+                strands.point_count()
+            )
+        }
+    }
+}
+
+/// A human-readable summary of a parsed file: counts, size, arrays present (defaults for the
 /// absent ones), bounds, segments per hair, thickness / transparency / color ranges, info text.
-pub fn describe(file: &HairFile) -> String {
+pub fn describe_hair(file: &HairFile) -> String {
     use std::fmt::Write as _;
     let mut s = String::new();
     let n = file.points.len();
@@ -807,12 +824,12 @@ pub fn describe(file: &HairFile) -> String {
     s
 }
 
-/// Reads a `.hair` file and describes it (see [`describe`]).
+/// Reads a `.hair` file and describes it (see [`describe_hair`]).
 pub fn describe_file(path: &Path) -> Result<String, HairFileError> {
     let f = read_hair_file(path)?;
     Ok(format!(
         "file:         {}\n{}",
         path.display(),
-        describe(&f)
+        describe_hair(&f)
     ))
 }

@@ -340,3 +340,17 @@ fn ellipsoid_ray_intersection_hits_the_surface() {
     assert!((p.y - 10.5).abs() < 1e-5);
     assert!((e.normal(Vec3::new(7.5, 0.0, 0.0)) - Vec3::X).length() < 1e-6);
 }
+
+#[test]
+fn a_strand_does_not_depend_on_the_strand_count_or_thread_split() {
+    // 6000 strands are split over threads; 1000 are generated in one piece. Strand i is the same.
+    let p = GroomParams {
+        strands: 6000,
+        points_per_strand: 8,
+        ..GroomParams::default()
+    };
+    let big = generate(&p).strands;
+    let small = generate(&GroomParams { strands: 1000, ..p }).strands;
+    assert_eq!(&big.points[..small.points.len()], &small.points[..]);
+    assert_eq!(&big.root_uv[..1000], &small.root_uv[..]);
+}

@@ -149,7 +149,8 @@ fn defaults_are_used_when_arrays_are_absent() {
     assert_eq!(s.colors, None);
     assert_eq!(s.points[5], Vec3::new(1.0, -2.0, 0.5));
     assert_eq!(s.root_uv[0], Vec2::new(0.5, 0.5));
-    let text = hairfile::describe(&f);
+    let text = hairfile::describe_hair(&f);
+    assert_eq!(hairfile::describe(&s, &b), text);
     for want in [
         "hairs:        2",
         "points:       6",
@@ -175,7 +176,7 @@ fn defaults_are_used_when_arrays_are_absent() {
     let s = hairfile::read(&b).expect("reads");
     assert_eq!(s.offsets, vec![0, 2, 6]);
     assert_eq!(s.radii, vec![0.004, 0.003, 0.005, 0.0045, 0.004, 0.002]);
-    let text = hairfile::describe(&HairFile::parse(&b).unwrap());
+    let text = hairfile::describe(&s, &b);
     assert!(text.contains("segments:     min 1, max 3"), "{text}");
     assert!(text.contains("thickness:    0.004 .. 0.01"), "{text}");
 }
