@@ -2,15 +2,22 @@
 //! Chiang et al. 2016 in the formulation of pbrt-v3's `HairBSDF`, reproduced to float precision.
 //!
 //! ```text
-//! P(ω_o, ω_i) = Σ_{p<3} M_p(θ_i', θ_o) A_p(θ_o, h) N_p(φ) + M_3(θ_i, θ_o) A_3 / (2π)
+//! P(ω_o, ω_i) = Σ_{p<3} M_p(θ_i, θ_o'(p)) A_p(θ_o, h) N_p(φ) + M_3(θ_i, θ_o) A_3 / (2π)
 //! ```
 //!
 //! P is pbrt's `f · |ω_i.z|` (model.md §1). The pieces follow pbrt exactly where it matters for
 //! its float results: the 10-term power series of I0, the asymptote of log I0 for x > 12 (with its
 //! 1/(16x) correction), the log form of M_p when v ≤ 0.1, the scale tilt applied to θ_o through
-//! double-angle sines and cosines, the logistic trimmed to [−π, π], A_p from dielectric Fresnel,
-//! and one residual term for every order p ≥ 3. pbrt's own tests and numbers hold here (see the
-//! crate's `tests/physical.rs`).
+//! double-angle sines and cosines (θ_o − 2α for R, + α for TT, + 4α for TRT, as in pbrt-v3's
+//! final code and pbrt-v4; an earlier pbrt-v3 revision tilted θ_i instead, which the reference
+//! numbers rule out), the logistic trimmed to [−π, π], A_p from dielectric Fresnel, and one
+//! residual term for every order p ≥ 3. Against pbrt's own float outputs the largest relative
+//! difference is below 1e-4 (see the crate's `tests/physical.rs`).
+//!
+//! Speed: the direction-independent constants are computed once per shading point in
+//! [`PhysicalHair::new`]; per evaluation the four M_p, three N_p and the transmittance share one
+//! batch of exponentials (`lanes`, Cephes polynomials within about 2 ulp of libm) that the
+//! compiler vectorizes.
 //!
 //! Where pbrt aborts or divides by zero, this code stays finite, on purpose:
 //! - β_m and β_n are clamped to [[`BETA_MIN`], 1] (β = 0 is a NaN in pbrt);
