@@ -374,9 +374,9 @@ const SQRT_PI_OVER_8: f32 = 0.626_657_07;
 const TWO_PI: f32 = 2.0 * PI;
 
 /// pbrt's I0: the power series Σ_{i<10} x^(2i) / (4^i (i!)²), low by up to 2% near x = 12,
-/// evaluated in x² by Horner's rule.
+/// evaluated in x² by Horner's rule, per lane.
 #[inline(always)]
-fn i0_series(x: f32) -> f32 {
+fn i0_series(x: [f32; 4]) -> [f32; 4] {
     // 1/(4^i (i!)^2) for i = 0..9.
     const C: [f32; 10] = [
         1.0,
@@ -390,12 +390,12 @@ fn i0_series(x: f32) -> f32 {
         9.385_97e-15,
         2.896_904e-17,
     ];
-    let y = x * x;
-    let mut s = C[9];
-    let mut i = 9;
-    while i > 0 {
-        i -= 1;
-        s = s * y + C[i];
+    let y = x.map(|x| x * x);
+    let mut s = [C[9]; 4];
+    for c in C[..9].iter().rev() {
+        for l in 0..4 {
+            s[l] = s[l] * y[l] + c;
+        }
     }
     s
 }
@@ -702,7 +702,6 @@ impl PhysicalHair {
         let mut cc = [0.0f32; 4];
         let mut ss = [0.0f32; 4];
         let mut a = [0.0f32; 4];
-        let mut i0 = [0.0f32; 4];
         let mut larg = [0.0f32; 4];
         for l in 0..4 {
             let sin_op = sin_o * self.tilt_cos[l] + cos_o * self.tilt_sin[l];
@@ -710,7 +709,9 @@ impl PhysicalHair {
             cc[l] = cos_i * cos_op;
             ss[l] = sin_i * sin_op;
             a[l] = cc[l] * self.inv_v[l];
-            i0[l] = i0_series(a[l]);
+        }
+        let i0 = i0_series(a);
+        for l in 0..4 {
             // pbrt's log I0 switches to its asymptote above 12.
             larg[l] = if a[l] > 12.0 { a[l] } else { i0[l] };
         }
