@@ -3,7 +3,9 @@
 //! [`Shader`] that reports the artist's parts (R, TT, TRT, glint, back, forward) of P.
 
 use crate::afc::{AfcParams, PreparedAfc};
-use crate::dual::{AfcMaterial, DualAfc, ForwardScatter, MultipleParams, PhysicalDual, TableCache};
+use crate::dual::{
+    AfcMaterial, DualAfc, DualTerms, ForwardScatter, MultipleParams, PhysicalDual, TableCache,
+};
 use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
 use crate::{ParamError, Rgb};
 use glam::Vec3;
@@ -140,6 +142,16 @@ impl Shader {
             Kind::AfcDual(d) => d.forward_from_hair_count(theta_i, n),
             Kind::PhysicalDual(d) => d.forward_from_hair_count(theta_i, n),
             _ => ForwardScatter::none(),
+        }
+    }
+
+    /// The dual-scattering quantities (ā_f, ā_b, A_b, Δ_b, σ_b, …) at the incident inclination
+    /// `theta_i` (radians), for plots; `None` without multiple scattering.
+    pub fn dual_terms(&self, theta_i: f32) -> Option<DualTerms> {
+        match &self.kind {
+            Kind::AfcDual(d) => Some(d.terms(theta_i)),
+            Kind::PhysicalDual(d) => Some(d.terms(theta_i)),
+            _ => None,
         }
     }
 

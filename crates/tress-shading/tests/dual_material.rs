@@ -42,6 +42,8 @@ fn afc_shader_matches_the_functions_it_wraps() {
     assert!(!single_only.has_multiple() && dual_shader.has_multiple());
     let prepared = PreparedAfc::new(&m.single);
     let dual = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache);
+    assert!(single_only.dual_terms(0.3).is_none());
+    assert_eq!(dual_shader.dual_terms(0.3), Some(dual.terms(0.3)));
     for (k, (wo, wi, h)) in pairs(500).into_iter().enumerate() {
         let strand = k as u32;
         let th = DirAngles::of(wi).theta;
