@@ -26,15 +26,15 @@ fn main() {
     let t0 = Instant::now();
     let (hair, head) = groom(strands, segs, 7);
     println!("groom {:?}", t0.elapsed());
-    let scene = Scene::framed(hair.bounds(), &preset, Some(head)).unwrap();
-    let mut m = tress_shading::dual::AfcMaterial {
-        single: tress_shading::afc::AfcParams::default(),
-        multiple: Some(Default::default()),
-    };
-    if std::env::var_os("NO_DUAL").is_some() {
-        m.multiple = None;
-    }
-    let mat = CompiledMaterial(tress_shading::material::Material::Afc(m));
+    let mut scene = Scene::framed(framing_bounds(&hair, Some(&head)), &preset, Some(head)).unwrap();
+    let orbit: f32 = std::env::var("ORBIT")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0);
+    scene.camera = scene.camera.orbit(orbit);
+    let graph = std::env::var("GRAPH").unwrap_or_else(|_| "/work/main/graphs/brunette.json".into());
+    let mat =
+        tress_graph::compile_file(std::path::Path::new(&graph)).unwrap_or_else(|e| panic!("{e}"));
     let settings = RenderSettings {
         width: size,
         height: size,

@@ -146,7 +146,7 @@ impl DeepOpacityMap {
             .collect();
         (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
-                walk_segment(hair, s, &view, |uv, z, _area| {
+                walk_segment(hair, s, &view, 2.0, |uv, z, _area| {
                     let (x, y) = (uv.x.floor() as isize, uv.y.floor() as isize);
                     if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
                         zmin[y as usize * res + x as usize]
@@ -159,13 +159,14 @@ impl DeepOpacityMap {
             .into_iter()
             .map(|a| f32::from_bits(a.into_inner()))
             .collect();
-        // Dilate by one texel so bilinear splats and lookups find a start depth.
+        // Dilate by two texels (pass 1 steps up to two texels) so every splat and lookup
+        // finds a start depth.
         let mut z0 = vec![f32::INFINITY; texels];
         z0.par_chunks_mut(res).enumerate().for_each(|(y, row)| {
             for (x, out) in row.iter_mut().enumerate() {
                 let mut m = f32::INFINITY;
-                for dy in -1isize..=1 {
-                    for dx in -1isize..=1 {
+                for dy in -2isize..=2 {
+                    for dx in -2isize..=2 {
                         let (xx, yy) = (x as isize + dx, y as isize + dy);
                         if xx >= 0 && yy >= 0 && (xx as usize) < res && (yy as usize) < res {
                             m = m.min(zmin[yy as usize * res + xx as usize]);
@@ -182,7 +183,7 @@ impl DeepOpacityMap {
         let lf = layers as f32;
         (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
-                walk_segment(hair, s, &view, |uv, z, area| {
+                walk_segment(hair, s, &view, 1.0, |uv, z, area| {
                     let p = uv - Vec2::splat(0.5);
                     let (x0, y0) = (p.x.floor(), p.y.floor());
                     let (fx, fy) = (p.x - x0, p.y - y0);
@@ -211,10 +212,11 @@ impl DeepOpacityMap {
                 });
             }
         });
-        let bins: Vec<f32> = acc
+        let raw: Vec<f32> = acc
             .into_iter()
             .map(|a| a.into_inner() as f32 / FIXED)
             .collect();
+        let bins = blur_layers(&raw, res, layers);
         let mut cumulative = bins.clone();
         cumulative.par_chunks_mut(layers).for_each(|c| {
             for k in 1..c.len() {
@@ -277,6 +279,32 @@ impl DeepOpacityMap {
     }
 }
 
+/// A separable [1 2 1]/4 blur across texels of every layer: softens the shadow of single
+/// clumps at texel scale (which would otherwise read as blotches) while keeping the total.
+fn blur_layers(src: &[f32], res: usize, layers: usize) -> Vec<f32> {
+    let mut tmp = vec![0.0f32; src.len()];
+    let row = res * layers;
+    tmp.par_chunks_mut(row).enumerate().for_each(|(y, out)| {
+        for x in 0..res {
+            let l = x.saturating_sub(1);
+            let r = (x + 1).min(res - 1);
+            for k in 0..layers {
+                let at = |xx: usize| src[(y * res + xx) * layers + k];
+                out[x * layers + k] = 0.25 * at(l) + 0.5 * at(x) + 0.25 * at(r);
+            }
+        }
+    });
+    let mut dst = vec![0.0f32; src.len()];
+    dst.par_chunks_mut(row).enumerate().for_each(|(y, out)| {
+        let u = y.saturating_sub(1);
+        let d = (y + 1).min(res - 1);
+        for i in 0..row {
+            out[i] = 0.25 * tmp[u * row + i] + 0.5 * tmp[y * row + i] + 0.25 * tmp[d * row + i];
+        }
+    });
+    dst
+}
+
 /// Layer coordinate of a relative depth x ∈ [0, 1]: layers are quadratically spaced, thin at
 /// the front where the shadow changes fastest.
 #[inline]
@@ -284,16 +312,22 @@ fn layer_position(x: f32, layers: f32) -> f32 {
     x.max(0.0).sqrt() * layers
 }
 
-/// Walks one segment in light space in steps of at most one texel, calling `f(uv, depth,
+/// Walks one segment in light space in steps of at most `step` texels, calling `f(uv, depth,
 /// area)` with the projected hair area (texel²) of each piece.
 #[inline]
-fn walk_segment(hair: &Hair, s: usize, view: &LightView, mut f: impl FnMut(Vec2, f32, f32)) {
+fn walk_segment(
+    hair: &Hair,
+    s: usize,
+    view: &LightView,
+    step: f32,
+    mut f: impl FnMut(Vec2, f32, f32),
+) {
     let (p0, p1, r0, r1) = hair.segment_world(s);
     let (Some(a), Some(b)) = (view.project(p0), view.project(p1)) else {
         return;
     };
     let len = (b.0 - a.0).length();
-    let steps = (len.ceil() as usize).clamp(1, 4096);
+    let steps = ((len / step).ceil() as usize).clamp(1, 4096);
     let piece = len / steps as f32;
     for j in 0..steps {
         let t = (j as f32 + 0.5) / steps as f32;

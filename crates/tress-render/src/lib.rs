@@ -22,9 +22,9 @@ use std::sync::atomic::AtomicBool;
 use tress_shading::Rgb;
 
 pub use ext::{CompiledMaterial, Ellipsoid, StrandSet};
-pub use output::{encode_png, write_exr_atomic, write_png_atomic, OutputError};
+pub use output::{aov_rgb8, encode_png, write_exr_atomic, write_png_atomic, OutputError};
 pub use scene::{
-    light_preset, Camera, Light, LightKind, Scene, SceneError, DEFAULT_BACKGROUND,
+    framing_bounds, light_preset, Camera, Light, LightKind, Scene, SceneError, DEFAULT_BACKGROUND,
     DEFAULT_FOV_Y_DEG, HEAD_ALBEDO, LIGHT_PRESETS,
 };
 

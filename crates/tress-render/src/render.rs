@@ -178,7 +178,12 @@ pub(crate) fn prepare<'a>(
     q: &Quality,
     cancel: &AtomicBool,
 ) -> Result<Prepared<'a>, RenderError> {
+    let timing = std::env::var_os("TRESS_RENDER_TIMING").is_some();
+    let t0 = std::time::Instant::now();
     let hair = Hair::new(set);
+    if timing {
+        eprintln!("hair prep: {:?}", t0.elapsed());
+    }
     let (lo, hi) = if set.points.is_empty() {
         match &scene.head {
             Some(h) => (h.center - h.radii, h.center + h.radii),
@@ -194,6 +199,7 @@ pub(crate) fn prepare<'a>(
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
         }
+        let t0 = std::time::Instant::now();
         doms.push(DeepOpacityMap::build(
             l,
             &hair,
@@ -202,11 +208,19 @@ pub(crate) fn prepare<'a>(
             q.dom_res,
             q.dom_layers,
         ));
+        if timing {
+            eprintln!("shadow map {}: {:?}", q.dom_res, t0.elapsed());
+        }
+    }
+    let t0 = std::time::Instant::now();
+    let shading = Shading::new(material, cache);
+    if timing {
+        eprintln!("shader prep: {:?}", t0.elapsed());
     }
     Ok(Prepared {
         hair,
         doms,
-        shading: Shading::new(material, cache),
+        shading,
         scene,
     })
 }
@@ -438,6 +452,7 @@ struct HeadHit {
 }
 
 #[allow(clippy::too_many_arguments)]
+#[inline(never)]
 fn render_tile(
     p: &Prepared,
     view: &View,
@@ -597,7 +612,23 @@ fn render_tile(
         }
     }
 
-    // Shade front to back.
+    shade_tile(p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k)
+}
+
+/// Shades a rasterized tile front to back.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn shade_tile(
+    p: &Prepared,
+    view: &View,
+    frags: &[Frag],
+    count: &[u8],
+    rem_trans: &[f32],
+    rem_rep: &[Frag],
+    heads: &[Option<HeadHit>],
+    k: usize,
+) -> TileOut {
+    let npx = count.len();
     let mut pixels = vec![PixelOut::default(); npx];
     let mut lights = vec![
         LightAt {

@@ -52,8 +52,8 @@ impl Camera {
         let center = 0.5 * (lo + hi);
         let radius = (0.5 * (hi - lo).length()).max(1e-3);
         let half = (0.5 * DEFAULT_FOV_Y_DEG).to_radians();
-        // The bounding sphere overestimates a groom; 0.85 frames the hair snugly.
-        let dist = 0.85 * radius / half.sin();
+        // The bounding sphere overestimates a groom; 0.9 frames the hair snugly.
+        let dist = 0.9 * radius / half.sin();
         Camera {
             eye: center + Vec3::new(0.0, 0.0, dist),
             target: center,
@@ -84,6 +84,44 @@ impl Camera {
         }
         Ok(())
     }
+}
+
+/// Bounds for framing a groom: per axis the 0.5th to 99.5th percentile of the points (so a
+/// few stray hairs do not shrink the subject), joined with the head's box.
+pub fn framing_bounds(
+    hair: &crate::ext::StrandSet,
+    head: Option<&crate::ext::Ellipsoid>,
+) -> (Vec3, Vec3) {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    let n = hair.points.len();
+    if n > 0 {
+        // A deterministic subsample keeps this cheap on millions of points.
+        let stride = (n / 65536).max(1);
+        let mut axis: Vec<f32> = Vec::with_capacity(n / stride + 1);
+        for a in 0..3 {
+            axis.clear();
+            axis.extend(
+                hair.points
+                    .iter()
+                    .step_by(stride)
+                    .map(|p| p[a])
+                    .filter(|v| v.is_finite()),
+            );
+            if axis.is_empty() {
+                continue;
+            }
+            axis.sort_by(f32::total_cmp);
+            let m = axis.len() - 1;
+            lo[a] = axis[m * 5 / 1000];
+            hi[a] = axis[m - m * 5 / 1000];
+        }
+    }
+    if let Some(h) = head {
+        lo = lo.min(h.center - h.radii);
+        hi = hi.max(h.center + h.radii);
+    }
+    sane_bounds((lo, hi))
 }
 
 /// Bounds with NaN/inverted boxes replaced by a unit box at the origin.

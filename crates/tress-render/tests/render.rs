@@ -1,0 +1,426 @@
+//! Headless render tests: AOV sums, determinism across thread counts, decoupling of the
+//! artist controls in images, finiteness over a parameter sweep, preview and cancel, files.
+
+mod common;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use common::*;
+use glam::Vec3;
+use tress_render::*;
+
+fn assert_sum(a: &Aovs) {
+    for i in 0..a.beauty.len() {
+        let sum = a.r[i]
+            + a.tt[i]
+            + a.trt[i]
+            + a.glint[i]
+            + a.back[i]
+            + a.forward[i]
+            + a.head[i]
+            + a.background * (1.0 - a.alpha[i]);
+        let err = (sum - a.beauty[i]).abs().max_element();
+        assert!(
+            err <= 1e-4,
+            "pixel {i}: parts {sum:?} vs beauty {:?}",
+            a.beauty[i]
+        );
+    }
+}
+
+#[test]
+fn aovs_add_up_to_beauty() {
+    let (hair, head) = small_groom(3000);
+    let m = example("blonde.json");
+    let mut s = scene(&hair, head);
+    let a = render_with(&s, &hair, &m, 128, 2, 0);
+    assert_sum(&a);
+    // The hair must be visible and lit, and every lobe must contribute somewhere.
+    let covered = a.alpha.iter().filter(|&&v| v > 0.5).count();
+    assert!(covered > 128 * 128 / 10, "only {covered} covered pixels");
+    for (name, img) in [
+        ("r", &a.r),
+        ("tt", &a.tt),
+        ("trt", &a.trt),
+        ("back", &a.back),
+        ("forward", &a.forward),
+    ] {
+        let total: f32 = img.iter().map(|c| lum(*c)).sum();
+        assert!(total > 0.01, "{name} AOV is empty ({total})");
+    }
+    // No head, black background: the six lobes alone are the beauty.
+    s.head = None;
+    s.background = Vec3::ZERO;
+    let a = render_with(&s, &hair, &m, 128, 2, 0);
+    assert_sum(&a);
+    for i in 0..a.beauty.len() {
+        let sum = a.r[i] + a.tt[i] + a.trt[i] + a.glint[i] + a.back[i] + a.forward[i];
+        assert!((sum - a.beauty[i]).abs().max_element() <= 1e-4);
+        assert_eq!(a.head[i], Vec3::ZERO);
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_byte_identical_images() {
+    let (hair, head) = small_groom(3000);
+    for g in ["brunette.json", "root_to_tip.json"] {
+        let m = example(g);
+        let s = scene(&hair, head);
+        let a = render_with(&s, &hair, &m, 128, 4, 1);
+        let b = render_with(&s, &hair, &m, 128, 4, 2);
+        for name in AOV_NAMES {
+            let pa = encode_png(&a, name, 0.0).unwrap();
+            let pb = encode_png(&b, name, 0.0).unwrap();
+            assert!(pa == pb, "{g}: {name} PNG differs between 1 and 2 threads");
+        }
+        let bits = |v: &[Vec3]| {
+            v.iter()
+                .flat_map(|c| c.to_array().map(f32::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            bits(&a.beauty),
+            bits(&b.beauty),
+            "{g}: float beauty differs"
+        );
+        assert_eq!(
+            a.depth.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            b.depth.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+    }
+}
+
+fn with_input(text: &str, node: &str, input: &str, value: serde_json::Value) -> String {
+    let mut doc: serde_json::Value = serde_json::from_str(text).unwrap();
+    let nodes = doc["nodes"].as_array_mut().unwrap();
+    let n = nodes
+        .iter_mut()
+        .find(|n| n["id"] == node)
+        .unwrap_or_else(|| panic!("no node {node}"));
+    n["inputs"][input] = value;
+    doc.to_string()
+}
+
+#[test]
+fn back_intensity_changes_only_the_back_aov() {
+    let (hair, head) = small_groom(3000);
+    let text = std::fs::read_to_string(graphs_dir().join("blonde.json")).unwrap();
+    let s = scene(&hair, head);
+    let a = render_with(
+        &s,
+        &hair,
+        &compile_text(&with_input(&text, "ms", "back_intensity", 1.0.into())),
+        128,
+        2,
+        0,
+    );
+    let b = render_with(
+        &s,
+        &hair,
+        &compile_text(&with_input(&text, "ms", "back_intensity", 2.0.into())),
+        128,
+        2,
+        0,
+    );
+    for (name, x, y) in [
+        ("r", &a.r, &b.r),
+        ("tt", &a.tt, &b.tt),
+        ("trt", &a.trt, &b.trt),
+        ("glint", &a.glint, &b.glint),
+        ("forward", &a.forward, &b.forward),
+        ("head", &a.head, &b.head),
+    ] {
+        assert_eq!(x, y, "{name} changed with back_intensity");
+    }
+    assert_eq!(a.alpha, b.alpha);
+    let (sa, sb): (f32, f32) = (
+        a.back.iter().map(|c| lum(*c)).sum(),
+        b.back.iter().map(|c| lum(*c)).sum(),
+    );
+    assert!(sa > 0.01, "no back scattering to compare ({sa})");
+    // Back scattering is linear in I_Back.
+    assert!((sb / sa - 2.0).abs() < 1e-3, "back doubled? {sa} -> {sb}");
+}
+
+/// Luminance-weighted centroid (x, y) of an AOV and its total.
+fn centroid(img: &[Vec3], size: usize) -> (f32, f32, f32) {
+    let (mut sx, mut sy, mut sw) = (0.0f64, 0.0f64, 0.0f64);
+    for (i, c) in img.iter().enumerate() {
+        let w = lum(*c) as f64;
+        sx += w * (i % size) as f64;
+        sy += w * (i / size) as f64;
+        sw += w;
+    }
+    ((sx / sw) as f32, (sy / sw) as f32, sw as f32)
+}
+
+#[test]
+fn r_shift_moves_the_highlight_along_the_strands() {
+    let (hair, head) = small_groom(4000);
+    let text = std::fs::read_to_string(graphs_dir().join("brunette.json")).unwrap();
+    let mut s = scene(&hair, head);
+    // Straight on from behind, light from above the camera: strands run down the image.
+    s.camera = Camera::framing(framing_bounds(&hair, Some(&head))).orbit(180.0);
+    let to_cam = (s.camera.eye - s.camera.target).normalize();
+    s.lights.truncate(1);
+    s.lights[0].kind = LightKind::Directional {
+        direction: (to_cam + Vec3::new(0.0, 0.5, 0.0)).normalize(),
+    };
+    let size = 128;
+    let mut ys = Vec::new();
+    for shift in [-12.0, -4.0, 4.0] {
+        let m = compile_text(&with_input(&text, "r", "shift", serde_json::json!(shift)));
+        let a = render_with(&s, &hair, &m, size as u32, 2, 0);
+        let (cx, cy, total) = centroid(&a.r, size);
+        assert!(total > 0.05, "no R highlight at shift {shift}");
+        ys.push((cx, cy));
+    }
+    // Hair hanging down the back runs vertically: the highlight band moves vertically,
+    // monotonically with the shift, by several pixels.
+    let dy1 = ys[1].1 - ys[0].1;
+    let dy2 = ys[2].1 - ys[1].1;
+    assert!(dy1.abs() > 2.0 && dy2.abs() > 2.0, "centroids {ys:?}");
+    assert!(dy1.signum() == dy2.signum(), "not monotonic: {ys:?}");
+    let dx = (ys[2].0 - ys[0].0).abs();
+    assert!(
+        dx < 0.5 * (ys[2].1 - ys[0].1).abs(),
+        "moved across, not along: {ys:?}"
+    );
+}
+
+/// A tiny deterministic generator for the sweep.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+#[test]
+fn no_nan_or_inf_in_any_aov_over_a_parameter_sweep() {
+    let (hair, head) = small_groom(800);
+    let mut rng = Lcg(42);
+    let mut rendered = 0;
+    for g in [
+        "blonde.json",
+        "physical_brown.json",
+        "root_to_tip.json",
+        "supernatural.json",
+    ] {
+        let text = std::fs::read_to_string(graphs_dir().join(g)).unwrap();
+        for _ in 0..2 {
+            let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+            for n in doc["nodes"].as_array_mut().unwrap() {
+                let Some(ty) = tress_graph::registry::find(n["type"].as_str().unwrap()) else {
+                    continue;
+                };
+                for def in ty.inputs {
+                    // Sweep the values the graph sets (adding inputs could make it contradictory).
+                    let given = n["inputs"].get(def.name);
+                    if given.is_none_or(|v| v.get("from").is_some()) || def.name.contains("seed") {
+                        continue;
+                    }
+                    let (lo, hi) = def.soft_range;
+                    let v = match def.ty {
+                        tress_graph::PortType::Float => {
+                            serde_json::json!(lo + (hi - lo) * rng.next())
+                        }
+                        tress_graph::PortType::Color => {
+                            serde_json::json!([rng.next() * 1.5, rng.next(), rng.next()])
+                        }
+                        _ => continue,
+                    };
+                    n["inputs"][def.name] = v;
+                }
+            }
+            let doc = tress_graph::load_str(&doc.to_string(), g).unwrap_or_else(|e| panic!("{e}"));
+            let m = match tress_graph::compile(&doc, &graphs_dir()) {
+                Ok(m) => m,
+                Err(e) => {
+                    eprintln!("{g}: sweep material refused: {e}");
+                    continue;
+                }
+            };
+            let s = scene(&hair, head);
+            let a = render_with(&s, &hair, &m, 48, 2, 0);
+            rendered += 1;
+            for name in AOV_NAMES {
+                let ok = match a.rgb(name) {
+                    Some(c) => c.iter().all(|v| v.is_finite()),
+                    None => a.scalar(name).unwrap().iter().all(|v| v.is_finite()),
+                };
+                assert!(ok, "{g}: non-finite value in {name}");
+            }
+            assert!(
+                a.alpha.iter().all(|v| (0.0..=1.0).contains(v)),
+                "{g}: alpha out of [0,1]"
+            );
+            assert_sum(&a);
+        }
+    }
+    assert!(rendered >= 6, "only {rendered} sweep materials compiled");
+}
+
+#[test]
+fn alpha_is_in_unit_range_and_background_is_transparent() {
+    let (hair, head) = small_groom(2000);
+    let s = scene(&hair, head);
+    let a = render_with(&s, &hair, &example("black.json"), 96, 4, 0);
+    assert!(a.alpha.iter().all(|v| (0.0..=1.0).contains(v)));
+    // Corners are background.
+    for i in [0, 95, 96 * 95, 96 * 96 - 1] {
+        assert_eq!(a.alpha[i], 0.0);
+        assert_eq!(a.beauty[i], s.background);
+        assert_eq!(a.depth[i], 0.0);
+    }
+    assert!(a.alpha.iter().any(|&v| v == 1.0) || a.alpha.iter().any(|&v| v > 0.999));
+}
+
+#[test]
+fn preview_refines_and_cancel_stops() {
+    let (hair, head) = small_groom(2000);
+    let s = scene(&hair, head);
+    let m = example("brunette.json");
+    let settings = RenderSettings {
+        width: 128,
+        height: 128,
+        samples: 2,
+        ..Default::default()
+    };
+    let mut sizes = Vec::new();
+    let cancel = AtomicBool::new(false);
+    let last = render_preview(&s, &hair, &m, &settings, &cancel, &mut |img, step| {
+        sizes.push((img.width, step.index, step.last));
+    })
+    .unwrap();
+    assert_eq!(sizes, vec![(32, 0, false), (64, 1, false), (128, 2, true)]);
+    assert_eq!(last.width, 128);
+    // The final preview image equals a plain render with the same settings.
+    let full = render_with(&s, &hair, &m, 128, 2, 0);
+    assert_eq!(last.beauty, full.beauty);
+
+    // Cancel raised after the first refinement: the render stops with Cancelled.
+    let cancel = AtomicBool::new(false);
+    let mut calls = 0;
+    let r = render_preview(&s, &hair, &m, &settings, &cancel, &mut |_, _| {
+        calls += 1;
+        cancel.store(true, Ordering::Relaxed);
+    });
+    assert!(matches!(r, Err(RenderError::Cancelled)), "{r:?}");
+    assert_eq!(calls, 1);
+    // A pre-raised flag stops a full render too.
+    let r = render(&s, &hair, &m, &settings, &|_| {}, &AtomicBool::new(true));
+    assert!(matches!(r, Err(RenderError::Cancelled)));
+}
+
+#[test]
+fn progress_reaches_one_and_bad_settings_are_refused() {
+    let (hair, head) = small_groom(500);
+    let s = scene(&hair, head);
+    let m = example("brunette.json");
+    let last = std::sync::Mutex::new(0.0f32);
+    let settings = RenderSettings {
+        width: 64,
+        height: 64,
+        samples: 1,
+        ..Default::default()
+    };
+    render(
+        &s,
+        &hair,
+        &m,
+        &settings,
+        &|f| {
+            let mut l = last.lock().unwrap();
+            *l = l.max(f);
+        },
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(*last.lock().unwrap(), 1.0);
+    let bad = RenderSettings {
+        width: 0,
+        ..settings
+    };
+    let e = render(&s, &hair, &m, &bad, &|_| {}, &AtomicBool::new(false)).unwrap_err();
+    assert!(e.to_string().contains("size"), "{e}");
+    let bad = RenderSettings {
+        samples: 0,
+        ..settings
+    };
+    let e = render(&s, &hair, &m, &bad, &|_| {}, &AtomicBool::new(false)).unwrap_err();
+    assert!(e.to_string().contains("samples"), "{e}");
+    let mut broken = hair.clone();
+    broken.points[3].x = f32::NAN;
+    let e = render(&s, &broken, &m, &settings, &|_| {}, &AtomicBool::new(false)).unwrap_err();
+    assert!(e.to_string().contains("point 3"), "{e}");
+}
+
+#[test]
+fn exr_has_one_layer_per_aov_and_png_is_written_atomically() {
+    let (hair, head) = small_groom(800);
+    let s = scene(&hair, head);
+    let a = render_with(&s, &hair, &example("red.json"), 40, 1, 0);
+    let dir = std::env::temp_dir().join(format!("tress-render-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let exr_path = dir.join("out.exr");
+    write_exr_atomic(&exr_path, &a).unwrap();
+    let img = exr::prelude::read_all_flat_layers_from_file(&exr_path).unwrap();
+    let names: Vec<String> = img
+        .layer_data
+        .iter()
+        .map(|l| {
+            l.attributes
+                .layer_name
+                .as_ref()
+                .map(|t| t.to_string())
+                .unwrap_or_default()
+        })
+        .collect();
+    for n in AOV_NAMES {
+        assert!(
+            names.iter().any(|x| x == n),
+            "layer {n} missing from {names:?}"
+        );
+    }
+    // The beauty layer holds the linear floats exactly.
+    let beauty = img
+        .layer_data
+        .iter()
+        .find(|l| {
+            l.attributes
+                .layer_name
+                .as_ref()
+                .is_some_and(|t| t.to_string() == "beauty")
+        })
+        .unwrap();
+    let g = beauty
+        .channel_data
+        .list
+        .iter()
+        .find(|c| c.name.to_string() == "G")
+        .unwrap();
+    let got: Vec<f32> = g.sample_data.values_as_f32().collect();
+    let want: Vec<f32> = a.beauty.iter().map(|c| c.y).collect();
+    assert_eq!(got, want);
+
+    let png_path = dir.join("out.png");
+    write_png_atomic(&png_path, &a, "beauty", 1.0).unwrap();
+    let back = image::open(&png_path).unwrap().to_rgb8();
+    assert_eq!(back.dimensions(), (40, 40));
+    let e = write_png_atomic(&png_path, &a, "nope", 0.0).unwrap_err();
+    assert!(e.to_string().contains("nope"));
+    // No temporary files are left behind, even after the failure.
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+    let e = write_png_atomic(&dir.join("missing/x.png"), &a, "beauty", 0.0).unwrap_err();
+    assert!(e.to_string().contains("missing"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
