@@ -510,6 +510,35 @@ fn edges_where_pbrt_aborts_are_finite() {
 }
 
 #[test]
+fn random_extreme_inputs_are_finite() {
+    // Parameters across and beyond their usual ranges, directions slightly off unit length.
+    let mut rng = Rng(77);
+    for _ in 0..2000 {
+        let p = PhysicalParams {
+            sigma_a: Vec3::new(1e4 * rng.next().powi(4), rng.next(), 50.0 * rng.next()),
+            eta: 1.0001 + 4.0 * rng.next(),
+            beta_m: rng.next(),
+            beta_n: rng.next(),
+            alpha_deg: -90.0 + 180.0 * rng.next(),
+        };
+        assert_eq!(p.validate(), Ok(()));
+        let hair = PhysicalHair::new(&p, -1.0 + 2.0 * rng.next());
+        let wo = rng.sphere() * (1.0 + 2e-6 * (rng.next() - 0.5));
+        let wi = rng.sphere() * (1.0 + 2e-6 * (rng.next() - 0.5));
+        let s = hair.eval(wo, wi);
+        assert!(all_finite(&s), "{p:?}: {wo} {wi}: {s:?}");
+        let pdf = hair.pdf(wo, wi);
+        assert!(pdf.is_finite() && pdf >= 0.0, "{p:?}: pdf {pdf}");
+        if let Some(x) = hair.sample(wo, rng.u4()) {
+            assert!(
+                x.wi.is_finite() && x.p.is_finite() && x.pdf > 0.0,
+                "{p:?}: {x:?}"
+            );
+        }
+    }
+}
+
+#[test]
 fn zero_wi_z_is_the_continuous_value() {
     // pbrt's f divides by |ω_i.z| except at 0; P = f·|ω_i.z| is continuous through ω_i.z = 0.
     let hair = PhysicalHair::new(&PhysicalParams::default(), 0.2);
