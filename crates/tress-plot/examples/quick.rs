@@ -8,6 +8,27 @@ fn main() {
         .unwrap_or_else(|| "/tmp/plots".into());
     std::fs::create_dir_all(&dir).unwrap();
     let m = Material::Afc(AfcMaterial::default());
+    let phys = Material::Physical {
+        params: tress_shading::physical::PhysicalParams::default(),
+        multiple: None,
+    };
+    for kind in [
+        PlotKind::Azimuthal,
+        PlotKind::Longitudinal,
+        PlotKind::Heatmap,
+        PlotKind::Dual,
+    ] {
+        let o = PlotOptions::new(kind, 1024, 768);
+        let t = std::time::Instant::now();
+        match plot_png(&m, Some(&phys), &o) {
+            Ok(png) => {
+                let p = format!("{dir}/{}_compare.png", kind.name());
+                std::fs::write(&p, png).unwrap();
+                println!("{p} {:?}", t.elapsed());
+            }
+            Err(e) => println!("{}: {e}", kind.name()),
+        }
+    }
     for kind in [
         PlotKind::Azimuthal,
         PlotKind::Longitudinal,

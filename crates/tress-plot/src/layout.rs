@@ -2,7 +2,7 @@
 //! the data → pixel mapping of their axes, so tests can relate pixels to angles exactly.
 
 use crate::source::{lobe_index, luminance, Source};
-use crate::style::{display_colors, Metrics};
+use crate::style::{dim, display_colors, Metrics};
 use crate::Material;
 use crate::{LobeSel, PlotError, PlotKind, PlotOptions, MAX_SIDE_PX, MIN_SIDE_PX};
 
@@ -556,11 +556,12 @@ fn azimuthal(
             let label = legend_name(s, src, cmp.is_some(), &extra);
             if s == Series::Glint && !is_cmp {
                 if let Some(gd) = src.glint_angle_deg(opts.strand) {
-                    marks.push(Mark::Ray { phi_deg: gd, color });
-                    marks.push(Mark::Ray {
-                        phi_deg: -gd,
-                        color,
-                    });
+                    for phi_deg in [gd, -gd] {
+                        marks.push(Mark::Ray {
+                            phi_deg,
+                            color: dim(color),
+                        });
+                    }
                 }
             }
             legend.push(LegendEntry {
@@ -718,7 +719,7 @@ fn longitudinal(
             let y_bar = (-0.5f32).exp();
             marks.push(Mark::VLine {
                 x: shape.0,
-                color,
+                color: dim(color),
                 style: LineStyle::Dotted,
             });
             let lane = marks.len() as u8 / 2;
@@ -726,7 +727,7 @@ fn longitudinal(
                 x0: shape.0 - shape.1,
                 x1: shape.0 + shape.1,
                 y: y_bar,
-                color,
+                color: dim(color),
                 style,
                 lane,
             });

@@ -84,6 +84,13 @@ pub(crate) fn display_colors(series: &[(Series, Option<Rgb>)]) -> Vec<[u8; 3]> {
     out
 }
 
+/// A mark's color: the curve color mixed halfway toward the background, so marks never pass
+/// for curve pixels and stay quieter than the curves.
+pub(crate) fn dim(c: [u8; 3]) -> [u8; 3] {
+    let m = |k: usize| ((u16::from(c[k]) * 11 + u16::from(BACKGROUND[k]) * 9) / 20) as u8;
+    [m(0), m(1), m(2)]
+}
+
 /// Viridis anchors (sRGB), evenly spaced over [0, 1].
 const VIRIDIS: [[u8; 3]; 10] = [
     [68, 1, 84],
