@@ -23,7 +23,7 @@ pub fn g9(v: f64) -> String {
     let sci = format!("{v:.8e}");
     let (mantissa, exp) = sci.split_once('e').expect("`{:e}` always has an exponent");
     let exp: i32 = exp.parse().expect("`{:e}` exponent is an integer");
-    if (-5..9).contains(&exp) {
+    if (-4..9).contains(&exp) {
         let decimals = (8 - exp).max(0) as usize;
         strip_zeros(format!("{v:.decimals$}"))
     } else {
