@@ -513,8 +513,8 @@ const MIN_VAR: f32 = 1e-12;
 /// Unit-area Gaussian g(x, v).
 #[inline]
 fn gauss_area(x: f32, v: f32) -> f32 {
-    let v = v.max(MIN_VAR);
-    (-0.5 * x * x / v).exp() / (2.0 * PI * v).sqrt()
+    let inv_v = 1.0 / v.max(MIN_VAR);
+    (-0.5 * x * x * inv_v).exp() * (inv_v * (0.5 / PI)).sqrt()
 }
 
 /// Unit-height Gaussian g'(x, v).

@@ -226,3 +226,25 @@ fn afc_material_round_trips_through_json() {
         single_only
     );
 }
+
+#[test]
+fn shading_types_are_shared_across_threads() {
+    fn shared<T: Send + Sync>() {}
+    shared::<TableCache>();
+    shared::<DualAfc>();
+    shared::<Shader>();
+    shared::<Material>();
+    // One cache filled from two threads holds one table per lobe shape.
+    let cache = TableCache::new();
+    let m = Material::Afc(auburn());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                for _ in 0..100 {
+                    let _ = Shader::new(&m, &cache);
+                }
+            });
+        }
+    });
+    assert_eq!(cache.len(), 1);
+}
