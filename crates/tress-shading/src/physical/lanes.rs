@@ -95,9 +95,13 @@ pub(crate) fn atan2(y: f32, x: f32) -> f32 {
             y
         };
     }
-    let z = num / den;
-    let big = z > TAN_PI_8;
-    let t = if big { (z - 1.0) / (z + 1.0) } else { z };
+    // z = num/den in [0, 1]; above tan π/8 reduce with (z − 1)/(z + 1), in one division.
+    let big = num > TAN_PI_8 * den;
+    let t = if big {
+        (num - den) / (num + den)
+    } else {
+        num / den
+    };
     let t2 = t * t;
     let mut p = 8.053_744_5e-2;
     p = p * t2 - 1.387_768_5e-1;

@@ -29,7 +29,7 @@
 mod lanes;
 
 use crate::{check_finite, ParamError, Rgb};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::f32::consts::PI;
@@ -403,17 +403,17 @@ fn i0_series(x: [f32; 4]) -> [f32; 4] {
 /// pbrt's dielectric Fresnel reflectance for light arriving from outside (η_i = 1) at
 /// `cos_theta` ≥ 0; grazing incidence (cos θ = 0) reflects everything.
 #[inline(always)]
-fn fresnel_dielectric(cos_theta: f32, eta: f32) -> f32 {
+fn fresnel_dielectric(cos_theta: f32, eta: f32, inv_eta2: f32) -> f32 {
     let c = cos_theta.clamp(-1.0, 1.0);
     if c <= 0.0 {
         return 1.0;
     }
-    let sin_i = (1.0 - c * c).max(0.0).sqrt();
-    let sin_t = sin_i / eta;
-    if sin_t >= 1.0 {
+    // sin²θ_t = sin²θ_i / η², without forming sin θ_i.
+    let sin_t2 = (1.0 - c * c).max(0.0) * inv_eta2;
+    if sin_t2 >= 1.0 {
         return 1.0;
     }
-    let cos_t = (1.0 - sin_t * sin_t).max(0.0).sqrt();
+    let cos_t = (1.0 - sin_t2).sqrt();
     let r_parl = (eta * c - cos_t) / (eta * c + cos_t);
     let r_perp = (c - eta * cos_t) / (c + eta * cos_t);
     0.5 * (r_parl * r_parl + r_perp * r_perp)
@@ -665,18 +665,19 @@ impl PhysicalHair {
     /// Attenuations A_0..A_3 (A_3 the sum of all orders ≥ 3) for transmittance `t`.
     #[inline(always)]
     fn ap(&self, cos_o: f32, t: Rgb) -> [Rgb; LOBE_COUNT] {
-        let f = fresnel_dielectric(cos_o * self.cos_gamma_o, self.eta);
-        let a1 = (1.0 - f) * (1.0 - f) * t;
-        let a2 = a1 * t * f;
-        let tf = t * f;
-        let denom = Vec3::ONE - tf;
-        // f T = 1 only when A_2 = 0 as well (f = 1): the residual's limit there is 0.
-        let res = |a2: f32, tf: f32, d: f32| if d > 0.0 { a2 * tf / d } else { 0.0 };
-        let a3 = Vec3::new(
-            res(a2.x, tf.x, denom.x),
-            res(a2.y, tf.y, denom.y),
-            res(a2.z, tf.z, denom.z),
+        let f = fresnel_dielectric(
+            cos_o * self.cos_gamma_o,
+            self.eta,
+            self.inv_eta * self.inv_eta,
         );
+        let t = Vec3A::from(t);
+        let a1 = (1.0 - f) * (1.0 - f) * t;
+        let tf = t * f;
+        let a2 = a1 * tf;
+        let denom = Vec3A::ONE - tf;
+        // f T = 1 only when A_2 = 0 as well (f = 1): the residual's limit there is 0.
+        let a3 = Vec3A::select(denom.cmpgt(Vec3A::ZERO), a2 * tf / denom, Vec3A::ZERO);
+        let (a1, a2, a3) = (Vec3::from(a1), Vec3::from(a2), Vec3::from(a3));
         [Vec3::splat(f), a1, a2, a3]
     }
 
