@@ -241,9 +241,9 @@ impl GroomParams {
         GroomParams {
             shape: HairShape::Ball,
             style: Style::Curly,
-            length: 10.0,
-            gravity: 0.15,
-            clumping: 0.4,
+            length: 12.0,
+            gravity: 0.5,
+            clumping: 0.6,
             ..GroomParams::default()
         }
     }
@@ -571,7 +571,7 @@ fn style_offsets(
     let (amp, period, min_segs) = match p.style {
         Style::Straight => return,
         Style::Wavy => (0.9, 5.5, 5.0),
-        Style::Curly => (1.1, 2.6, 6.0),
+        Style::Curly => (0.75, 2.8, 6.0),
     };
     let n = path.len();
     // A period of too few segments would alias into zigzags: stretch it.
@@ -610,6 +610,7 @@ struct Ctx<'a> {
     core: &'a Ellipsoid,
     roots: &'a [Vec3],
     guide_paths: &'a [Vec3],
+    guide_lengths: &'a [f32],
     guide_count: usize,
     grid: &'a GuideGrid,
 }
@@ -634,10 +635,21 @@ impl Ctx<'_> {
         let seg = sd.length / (n - 1) as f32;
         if let Some(g) = guide {
             let gp = &self.guide_paths[g * n..(g + 1) * n];
+            // Pull toward the guide point at the same distance from the root (not the same
+            // index), so a follower keeps its own length and clump tips taper into wisps.
+            let ratio = sd.length / self.guide_lengths[g];
+            let last = (n - 1) as f32;
             for (k, q) in out.iter_mut().enumerate().skip(1) {
-                let t = k as f32 / (n - 1) as f32;
+                let t = k as f32 / last;
                 let w = p.clumping * 0.95 * smoothstep(0.0, 0.7, t);
-                *q = q.lerp(gp[k], w);
+                let f = k as f32 * ratio;
+                let target = if f < last {
+                    let j = f as usize;
+                    gp[j].lerp(gp[j + 1], f - j as f32)
+                } else {
+                    gp[n - 1] + (gp[n - 1] - gp[n - 2]) * (f - last)
+                };
+                *q = q.lerp(target, w);
             }
         }
         // Frizz: a smooth random walk of the displacement, so it grows toward the tip.
@@ -681,8 +693,10 @@ pub fn generate(params: &GroomParams) -> Groom {
         0
     };
     let mut guide_paths = vec![Vec3::ZERO; guides * n];
+    let mut guide_lengths = vec![0.0f32; guides];
     for g in 0..guides {
         let (sd, _) = shaped(&p, roots[g], g);
+        guide_lengths[g] = sd.length;
         grow(
             &p,
             &core,
@@ -707,6 +721,7 @@ pub fn generate(params: &GroomParams) -> Groom {
         core: &core,
         roots: &roots,
         guide_paths: &guide_paths,
+        guide_lengths: &guide_lengths,
         guide_count: guides,
         grid: &grid,
     };
