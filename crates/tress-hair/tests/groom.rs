@@ -237,6 +237,8 @@ fn clumping_pulls_neighbouring_tips_together_and_frizz_spreads_them() {
         strands: 2000,
         frizz: 0.0,
         stray_fraction: 0.0,
+        // Equal lengths, so tip distances measure clumping and not the length spread.
+        length_variation: 0.0,
         ..small(HairShape::Head, Style::Wavy)
     };
     let loose = neighbour_tip_spread(&GroomParams {
