@@ -32,6 +32,38 @@ fn main() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(0.0);
     scene.camera = scene.camera.orbit(orbit);
+    if std::env::var_os("CAMLIGHTS").is_some() {
+        // A key light above and behind the camera, and a rim light behind the hair.
+        let to_cam = (scene.camera.eye - scene.camera.target).normalize();
+        let side = to_cam.cross(glam::Vec3::Y).normalize();
+        scene.lights = vec![
+            Light {
+                kind: LightKind::Directional {
+                    direction: (to_cam + 0.5 * side + glam::Vec3::new(0.0, 0.9, 0.0)).normalize(),
+                },
+                color: glam::Vec3::new(1.0, 0.96, 0.9),
+                intensity: 3.5,
+            },
+            Light {
+                kind: LightKind::Directional {
+                    direction: (-to_cam - 0.6 * side + glam::Vec3::new(0.0, 0.7, 0.0)).normalize(),
+                },
+                color: glam::Vec3::new(0.85, 0.9, 1.0),
+                intensity: 2.5,
+            },
+            Light {
+                kind: LightKind::Directional {
+                    direction: (to_cam - 1.2 * side + glam::Vec3::new(0.0, 0.1, 0.0)).normalize(),
+                },
+                color: glam::Vec3::new(0.8, 0.85, 1.0),
+                intensity: 0.6,
+            },
+        ];
+    }
+    let exposure: f32 = std::env::var("EXPOSURE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0);
     let graph = std::env::var("GRAPH").unwrap_or_else(|_| "/work/main/graphs/brunette.json".into());
     let mat =
         tress_graph::compile_file(std::path::Path::new(&graph)).unwrap_or_else(|e| panic!("{e}"));
@@ -65,7 +97,7 @@ fn main() {
             std::path::Path::new(&format!("/tmp/demo_{n}.png")),
             &img,
             n,
-            0.0,
+            exposure,
         )
         .unwrap();
     }

@@ -146,7 +146,7 @@ impl DeepOpacityMap {
             .collect();
         (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
-                walk_segment(hair, s, &view, 2.0, |uv, z, _area| {
+                walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
                     let (x, y) = (uv.x.floor() as isize, uv.y.floor() as isize);
                     if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
                         zmin[y as usize * res + x as usize]
@@ -159,22 +159,47 @@ impl DeepOpacityMap {
             .into_iter()
             .map(|a| f32::from_bits(a.into_inner()))
             .collect();
-        // Dilate by two texels (pass 1 steps up to two texels) so every splat and lookup
-        // finds a start depth.
+        // Each texel starts at its own nearest hair, so the front hair of every texel lies in
+        // the thin first layer; texels without hair borrow the nearest neighbour's start (for
+        // the bilinear spill of splats and lookups).
         let mut z0 = vec![f32::INFINITY; texels];
         z0.par_chunks_mut(res).enumerate().for_each(|(y, row)| {
             for (x, out) in row.iter_mut().enumerate() {
-                let mut m = f32::INFINITY;
-                for dy in -2isize..=2 {
-                    for dx in -2isize..=2 {
-                        let (xx, yy) = (x as isize + dx, y as isize + dy);
-                        if xx >= 0 && yy >= 0 && (xx as usize) < res && (yy as usize) < res {
-                            m = m.min(zmin[yy as usize * res + xx as usize]);
+                let mut m = zmin[y * res + x];
+                if !m.is_finite() {
+                    for dy in -1isize..=1 {
+                        for dx in -1isize..=1 {
+                            let (xx, yy) = (x as isize + dx, y as isize + dy);
+                            if xx >= 0 && yy >= 0 && (xx as usize) < res && (yy as usize) < res {
+                                m = m.min(zmin[yy as usize * res + xx as usize]);
+                            }
                         }
                     }
                 }
-                // Start a little in front so the nearest hair lies inside layer 0.
-                *out = m - 0.002 * extent;
+                *out = m;
+            }
+        });
+        // Smooth the start surface (mean of the finite starts within 3 texels): texels with
+        // very different starts would otherwise show the texel grid as shadow steps along
+        // slanted hair. Start a little in front so the nearest hair lies inside layer 0.
+        let filled = z0;
+        let mut z0 = vec![f32::INFINITY; texels];
+        z0.par_chunks_mut(res).enumerate().for_each(|(y, row)| {
+            for (x, out) in row.iter_mut().enumerate() {
+                if !filled[y * res + x].is_finite() {
+                    continue;
+                }
+                let (mut sum, mut n) = (0.0f32, 0.0f32);
+                for yy in y.saturating_sub(3)..(y + 4).min(res) {
+                    for xx in x.saturating_sub(3)..(x + 4).min(res) {
+                        let v = filled[yy * res + xx];
+                        if v.is_finite() {
+                            sum += v;
+                            n += 1.0;
+                        }
+                    }
+                }
+                *out = sum / n - 0.002 * extent;
             }
         });
 

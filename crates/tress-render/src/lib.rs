@@ -10,6 +10,7 @@
 //! Deterministic: tiles are independent, shadow maps accumulate in fixed point, so the same
 //! inputs give byte-identical images at any thread count.
 
+pub mod bench;
 mod dom;
 mod ext;
 mod geom;
