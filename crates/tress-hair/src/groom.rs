@@ -487,10 +487,10 @@ fn draw(p: &GroomParams, i: usize) -> (StrandDraw, Rng) {
 fn shaped(p: &GroomParams, root_d: Vec3, i: usize) -> (StrandDraw, Rng) {
     let (mut sd, r) = draw(p, i);
     let tau = std::f32::consts::TAU;
-    let field = tau * (0.9 * root_d.x + 0.6 * root_d.z + 0.4 * root_d.y);
+    let field = tau * (0.3 * root_d.x.abs() + 0.3 * root_d.z + 0.5 * root_d.y);
     sd.phase = match p.style {
         Style::Curly => sd.phase * tau,
-        _ => field + sd.phase * 1.6,
+        _ => field + sd.phase * 0.8,
     };
     sd.wave_angle *= 0.9;
     (sd, r)

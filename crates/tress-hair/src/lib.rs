@@ -9,6 +9,8 @@
 //!
 //! Scene units are centimetres-ish, y up; the head faces +z.
 
+#![warn(missing_docs)]
+
 mod groom;
 pub mod hairfile;
 mod rng;
