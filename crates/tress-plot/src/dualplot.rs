@@ -195,6 +195,7 @@ pub(crate) fn layout(
         label: label.into(),
         color: TEXT_DIM,
         style,
+        in_swatch: false,
     })
     .collect();
     let mut chans: Vec<Series> = Vec::new();
@@ -211,6 +212,7 @@ pub(crate) fn layout(
         },
         color: lobe_key_color(ch),
         style: LineStyle::Solid,
+        in_swatch: false,
     }));
     let multiple_given = match material {
         Material::Afc(a) => a.multiple.is_some(),

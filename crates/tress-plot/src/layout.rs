@@ -250,6 +250,8 @@ pub struct LegendEntry {
     pub color: [u8; 3],
     /// Sample line pattern.
     pub style: LineStyle,
+    /// Whether the entry also appears in a swatch's one-row legend.
+    pub in_swatch: bool,
 }
 
 /// A vertical color bar for heat maps.
@@ -568,6 +570,7 @@ fn azimuthal(
                 label: label.clone(),
                 color,
                 style,
+                in_swatch: !is_cmp,
             });
             curves.push(Curve {
                 series: s,
@@ -731,12 +734,13 @@ fn longitudinal(
                 style,
                 lane,
             });
-            let extra = format!("α {:+.1}°  β {:.1}°", shape.0, shape.1);
+            let extra = format!("α {:+.1}°  β {:.1}°", shape.0, shape.1).replace('-', "−");
             let label = legend_name(s, src, cmp.is_some(), &extra);
             legend.push(LegendEntry {
                 label: label.clone(),
                 color,
                 style,
+                in_swatch: !is_cmp,
             });
             curves.push(Curve {
                 series: s,

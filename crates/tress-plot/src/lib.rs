@@ -15,8 +15,9 @@
 //!
 //! [`layout`] exposes the plot geometry (curve points in data units and the data → pixel
 //! mapping), so tests and the editor can relate pixels to angles. Output is deterministic: the
-//! same inputs give byte-identical PNGs. Sizes below 256×256... are swatches with minimal labels;
-//! from 480×360 up, plots carry a title, axes, tick labels and a legend.
+//! same inputs give byte-identical PNGs. Below 480×360 a plot is a swatch (no text but a
+//! one-row legend of lobe names); from 480×360 up it carries a title, axes, tick labels and a
+//! legend.
 
 mod dualplot;
 mod layout;
@@ -167,6 +168,23 @@ impl PlotOptions {
     pub fn effective_theta_o_deg(&self) -> f32 {
         self.theta_o_deg.unwrap_or(-self.theta_i_deg)
     }
+}
+
+/// Parses a `WxH` size (e.g. `1024x768`) as given to `tress plot --size`, checking the bounds.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("size `{s}`: expected WIDTHxHEIGHT in pixels, e.g. 1024x768");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    let sides = MIN_SIDE_PX..=MAX_SIDE_PX;
+    if !sides.contains(&w) || !sides.contains(&h) {
+        return Err(PlotError::Size {
+            width: w,
+            height: h,
+        }
+        .to_string());
+    }
+    Ok((w, h))
 }
 
 /// Smallest accepted image side (pixels): below it no plot is legible.

@@ -501,7 +501,7 @@ fn draw_legend_swatch(pm: &mut Pixmap, l: &Layout, m: &Metrics) {
     let names: Vec<(String, [u8; 3])> = l
         .legend
         .iter()
-        .filter(|e| e.style == LineStyle::Solid)
+        .filter(|e| e.in_swatch)
         .map(|e| {
             let short = e.label.split(' ').next().unwrap_or("").to_string();
             (short, e.color)

@@ -23,7 +23,7 @@ pub fn lobe_key_color(s: Series) -> [u8; 3] {
         Series::Tt => [86, 204, 120],
         Series::Trt => [92, 156, 255],
         Series::Glint => [250, 212, 64],
-        Series::Sum => [236, 236, 236],
+        Series::Sum => [200, 200, 206],
         Series::Red => [240, 80, 72],
         Series::Green => [80, 210, 100],
         Series::Blue => [90, 140, 255],

@@ -572,3 +572,31 @@ fn labels_only_use_glyphs_the_font_has() {
         assert!(tress_plot::has_glyph(c), "{c}");
     }
 }
+
+#[test]
+fn command_line_names_and_sizes_parse() {
+    assert_eq!(tress_plot::parse_size("1024x768"), Ok((1024, 768)));
+    assert_eq!(tress_plot::parse_size("256X256"), Ok((256, 256)));
+    for bad in ["", "1024", "x768", "10x10", "axb", "1024x768x2", "99999x10"] {
+        let e = tress_plot::parse_size(bad).unwrap_err();
+        assert!(e.contains("size") || e.contains("plot size"), "{bad}: {e}");
+    }
+    for k in [
+        PlotKind::Azimuthal,
+        PlotKind::Longitudinal,
+        PlotKind::Heatmap,
+        PlotKind::Dual,
+    ] {
+        assert_eq!(PlotKind::from_name(k.name()), Some(k));
+    }
+    for l in [
+        LobeSel::R,
+        LobeSel::Tt,
+        LobeSel::Trt,
+        LobeSel::Glint,
+        LobeSel::All,
+    ] {
+        assert_eq!(LobeSel::from_name(l.name()), Some(l));
+    }
+    assert_eq!(PlotKind::from_name("polar"), None);
+}
