@@ -93,9 +93,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
 
 /// Loads, validates and compiles a graph file with located errors.
 pub fn compile_graph(path: &Path) -> CliResult<tress_graph::CompiledMaterial> {
-    let doc = tress_graph::load_file(path).map_err(|d| CliError::new(d.to_string()))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    tress_graph::compile(&doc, base).map_err(|d| CliError::new(d.to_string()))
+    tress_graph::compile_file(path).map_err(|d| CliError::new(d.to_string().trim_end().to_string()))
 }
 
 fn validate_afc(m: &AfcMaterial, origin: &str) -> CliResult {

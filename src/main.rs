@@ -116,7 +116,10 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            // Every located error on its own line, each marked, so all of them are seen at once.
+            for line in e.message.lines() {
+                eprintln!("error: {line}");
+            }
             ExitCode::from(2)
         }
     }

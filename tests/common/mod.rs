@@ -10,9 +10,15 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// A path under `tests/data`.
+/// A test data file: the CLI's own under `tests/data`, else the shared reference numbers kept
+/// once, with the shading crate's tests, under `crates/tress-shading/tests/data`.
 pub fn data(rel: &str) -> PathBuf {
-    root().join("tests/data").join(rel)
+    let own = root().join("tests/data").join(rel);
+    if own.exists() {
+        own
+    } else {
+        root().join("crates/tress-shading/tests/data").join(rel)
+    }
 }
 
 /// Runs the `tress` binary with `args`.
