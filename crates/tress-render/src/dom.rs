@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geom::Hair;
+use crate::geom::{ffloor, Hair};
 use crate::scene::{Light, LightKind};
 
 /// Fixed-point scale of splatted hair counts (1/65536 of a hair).
@@ -147,7 +147,7 @@ impl DeepOpacityMap {
         (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
-                    let (x, y) = (uv.x.floor() as isize, uv.y.floor() as isize);
+                    let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
                     if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
                         zmin[y as usize * res + x as usize]
                             .fetch_min(z.max(0.0).to_bits(), Ordering::Relaxed);
@@ -210,7 +210,7 @@ impl DeepOpacityMap {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, area| {
                     let p = uv - Vec2::splat(0.5);
-                    let (x0, y0) = (p.x.floor(), p.y.floor());
+                    let (x0, y0) = (ffloor(p.x), ffloor(p.y));
                     let (fx, fy) = (p.x - x0, p.y - y0);
                     for (dx, dy, w) in [
                         (0, 0, (1.0 - fx) * (1.0 - fy)),
@@ -266,7 +266,7 @@ impl DeepOpacityMap {
             return 0.0;
         };
         let q = uv - Vec2::splat(0.5);
-        let (x0, y0) = (q.x.floor(), q.y.floor());
+        let (x0, y0) = (ffloor(q.x), ffloor(q.y));
         let (fx, fy) = (q.x - x0, q.y - y0);
         let lf = self.layers as f32;
         let mut n = 0.0;

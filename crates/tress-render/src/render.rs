@@ -12,7 +12,7 @@ use crate::dom::DeepOpacityMap;
 use crate::ext::{
     CompiledMaterial, Ellipsoid, ShadeSample, Shader, ShadingContext, StrandSet, TableCache,
 };
-use crate::geom::{ellipsoid_normal, head_visibility, ray_ellipsoid, Hair};
+use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair};
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
 use crate::{Aovs, RenderError, RenderSettings};
 
@@ -293,6 +293,7 @@ fn sample_pattern(n: u32) -> Vec<Vec2> {
 }
 
 /// Renders the prepared scene at one resolution.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn render_view(
     p: &Prepared,
     width: u32,
@@ -341,8 +342,9 @@ pub(crate) fn render_view(
         .into_par_iter()
         .map(|c| {
             let mut out = Vec::new();
-            for s in c * chunk..((c + 1) * chunk).min(nseg) {
-                let Some(g) = &segs[s] else { continue };
+            let end = ((c + 1) * chunk).min(nseg);
+            for (s, g) in segs.iter().enumerate().take(end).skip(c * chunk) {
+                let Some(g) = g else { continue };
                 let reach = g.wa.max(g.wb) + 1.0;
                 let lo = g.a.min(g.b) - Vec2::splat(reach);
                 let hi = g.a.max(g.b) + Vec2::splat(reach);
@@ -533,8 +535,8 @@ fn render_tile(
         let reach = g.wa.max(g.wb) + 0.5;
         let lo = g.a.min(g.b) - Vec2::splat(reach + 0.5);
         let hi = g.a.max(g.b) + Vec2::splat(reach + 0.5);
-        let ry0 = ((lo.y - fy0).floor().max(0.0)) as usize;
-        let ry1 = ((hi.y - fy0).floor().min(th as f32 - 1.0)).max(-1.0) as isize;
+        let ry0 = (ffloor(lo.y - fy0).max(0.0)) as usize;
+        let ry1 = (ffloor(hi.y - fy0).min(th as f32 - 1.0)).max(-1.0) as isize;
         for py in ry0 as isize..=ry1 {
             let py = py as usize;
             let yc = fy0 + py as f32;
@@ -547,13 +549,18 @@ fn render_tile(
                 xa = x_0.min(x_1);
                 xb = x_0.max(x_1);
             }
-            let rx0 = ((xa - reach - 1.0 - fx0).floor().max(0.0)) as usize;
-            let rx1 = (xb + reach - fx0).floor().min(tw as f32 - 1.0);
+            let rx0 = (ffloor(xa - reach - 1.0 - fx0).max(0.0)) as usize;
+            let rx1 = ffloor(xb + reach - fx0).min(tw as f32 - 1.0);
             if rx1 < 0.0 {
                 continue;
             }
             for px in rx0..=rx1 as usize {
                 let base = Vec2::new(fx0 + px as f32, yc);
+                // The pixel center's distance to the axis line rules most pixels out at once.
+                let vc = base + Vec2::splat(0.5) - g.a;
+                if (d.x * vc.y - d.y * vc.x).abs() * inv_l > reach + 0.7072 {
+                    continue;
+                }
                 let mut cov = 0.0f32;
                 let mut u_acc = 0.0f32;
                 let mut h_acc = 0.0f32;

@@ -277,7 +277,7 @@ fn alpha_is_in_unit_range_and_background_is_transparent() {
         assert_eq!(a.beauty[i], s.background);
         assert_eq!(a.depth[i], 0.0);
     }
-    assert!(a.alpha.iter().any(|&v| v == 1.0) || a.alpha.iter().any(|&v| v > 0.999));
+    assert!(a.alpha.iter().any(|&v| v > 0.999), "no opaque pixel");
 }
 
 #[test]
@@ -395,7 +395,7 @@ fn exr_has_one_layer_per_aov_and_png_is_written_atomically() {
             l.attributes
                 .layer_name
                 .as_ref()
-                .is_some_and(|t| t.to_string() == "beauty")
+                .is_some_and(|t| t == "beauty")
         })
         .unwrap();
     let g = beauty

@@ -19,6 +19,9 @@ pub fn small_groom(strands: usize) -> (StrandSet, Ellipsoid) {
         strands,
         points_per_strand: 12,
         stray_fraction: 0.0,
+        // Thicker than real hair so a few thousand strands cover the head at 128².
+        root_radius: 0.014,
+        tip_radius: 0.005,
         seed: 5,
         ..Default::default()
     });
