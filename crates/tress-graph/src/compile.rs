@@ -11,7 +11,8 @@ use crate::doc::{Document, InputValue, NodeDoc};
 use crate::registry::{DefaultValue, InputDef, LobeKind, NodeType};
 use crate::texture::{Texture, Wrap};
 use crate::validate::{analyze, literal_or_default, Analysis};
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec3A};
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
@@ -53,14 +54,23 @@ enum Src {
     Reg(u16),
 }
 
-impl Src {
+/// A register index of the per-point program (constants live in registers too, preloaded).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct R(u16);
+
+impl R {
+    /// The register's value; the mask (a no-op: compaction keeps indices below N) lets the
+    /// compiler drop the bounds check.
     #[inline(always)]
-    fn get(self, regs: &[Vec3]) -> Vec3 {
-        match self {
-            Src::Const(v) => v,
-            Src::Reg(r) => regs[r as usize],
-        }
+    fn get<const N: usize>(self, regs: &[Vec3A; N]) -> Vec3A {
+        regs[self.0 as usize & (N - 1)]
     }
+}
+
+/// Writes register `dst + k` (masked like [`R::get`]).
+#[inline(always)]
+fn put<const N: usize>(regs: &mut [Vec3A; N], dst: u16, k: usize, v: Vec3A) {
+    regs[(dst as usize + k) & (N - 1)] = v;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,19 +108,19 @@ enum Op {
     },
     Gradient {
         dst: u16,
-        root: Src,
-        tip: Src,
-        start: Src,
-        end: Src,
+        root: R,
+        tip: R,
+        start: R,
+        end: R,
         smooth: bool,
     },
     StrandRandom {
         dst: u16,
         seed: u32,
-        min: Src,
-        max: Src,
-        cmin: Src,
-        cmax: Src,
+        min: R,
+        max: R,
+        cmin: R,
+        cmax: R,
     },
     Texture {
         dst: u16,
@@ -121,69 +131,80 @@ enum Op {
         dst: u16,
         seed: u32,
         octaves: u32,
-        freq: Src,
-        scalp_freq: Src,
-        min: Src,
-        max: Src,
+        freq: R,
+        scalp_freq: R,
+        min: R,
+        max: R,
     },
     Mix {
         dst: u16,
-        a: Src,
-        b: Src,
-        f: Src,
+        a: R,
+        b: R,
+        f: R,
     },
     Math {
         dst: u16,
         op: MathOp,
-        a: Src,
-        b: Src,
-        c: Src,
+        a: R,
+        b: R,
+        c: R,
     },
     Remap {
         dst: u16,
-        v: Src,
-        from_min: Src,
-        from_max: Src,
-        to_min: Src,
-        to_max: Src,
+        v: R,
+        from_min: R,
+        from_max: R,
+        to_min: R,
+        to_max: R,
         clamp: bool,
     },
     Hsv {
         dst: u16,
-        c: Src,
-        h: Src,
-        s: Src,
-        v: Src,
+        c: R,
+        h: R,
+        s: R,
+        v: R,
     },
     GlintNoise {
         dst: u16,
         seed: u32,
-        amin: Src,
-        amax: Src,
-        intensity: Src,
-        jitter: Src,
+        amin: R,
+        amax: R,
+        intensity: R,
+        jitter: R,
     },
     SigmaMelanin {
         dst: u16,
-        eu: Src,
-        pheo: Src,
+        eu: R,
+        pheo: R,
     },
     SigmaColor {
         dst: u16,
-        color: Src,
-        beta_n: Src,
+        color: R,
+        beta_n: R,
     },
 }
 
 #[inline(always)]
-fn lerp(a: Vec3, b: Vec3, s: Vec3) -> Vec3 {
+fn lerp(a: Vec3A, b: Vec3A, s: Vec3A) -> Vec3A {
     // a(1 − s) + b s gives a and b exactly at s = 0 and 1.
-    a * (Vec3::ONE - s) + b * s
+    a * (Vec3A::ONE - s) + b * s
+}
+
+/// floor without a libm call (x86-64's baseline has no SSE4.1 `roundss`); exact for |x| < 2³¹.
+#[inline(always)]
+fn fast_floor(x: f32) -> f32 {
+    let t = (x as i32) as f32;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
 }
 
 #[inline(always)]
-fn splat(x: f32) -> Vec3 {
-    Vec3::splat(x)
+fn splat(x: f32) -> Vec3A {
+    Vec3A::splat(x)
 }
 
 /// A cheap 32-bit lattice hash for noise (lowbias32): deterministic everywhere.
@@ -217,7 +238,7 @@ fn value_noise(p: Vec3, seed: u32, octaves: u32) -> f32 {
     let mut q = p;
     for o in 0..octaves {
         let s = seed.wrapping_add(o.wrapping_mul(0x9e37_79b9));
-        let f = q.floor();
+        let f = Vec3::new(fast_floor(q.x), fast_floor(q.y), fast_floor(q.z));
         let d = q - f;
         let w = d * d * (Vec3::splat(3.0) - 2.0 * d);
         let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
@@ -243,7 +264,12 @@ fn rgb_to_hsv(c: Vec3) -> (f32, f32, f32) {
     let h = if d <= 0.0 {
         0.0
     } else if max == c.x {
-        ((c.y - c.z) / d).rem_euclid(6.0)
+        let h = (c.y - c.z) / d;
+        if h < 0.0 {
+            h + 6.0
+        } else {
+            h
+        }
     } else if max == c.y {
         (c.z - c.x) / d + 2.0
     } else {
@@ -254,9 +280,9 @@ fn rgb_to_hsv(c: Vec3) -> (f32, f32, f32) {
 }
 
 fn hsv_to_rgb(h: f32, s: f32, v: f32) -> Vec3 {
-    let h6 = h.rem_euclid(1.0) * 6.0;
+    let h6 = (h - fast_floor(h)) * 6.0;
     let c = v * s;
-    let x = c * (1.0 - ((h6 % 2.0) - 1.0).abs());
+    let x = c * (1.0 - ((h6 - 2.0 * fast_floor(0.5 * h6)) - 1.0).abs());
     let m = v - c;
     let (r, g, b) = match h6 as u32 {
         0 => (c, x, 0.0),
@@ -271,12 +297,17 @@ fn hsv_to_rgb(h: f32, s: f32, v: f32) -> Vec3 {
 
 /// Runs one op. `textures` is indexed by `Op::Texture::tex`.
 #[inline(always)]
-fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture>]) {
+fn run<const N: usize>(
+    op: &Op,
+    regs: &mut [Vec3A; N],
+    ctx: &ShadingContext,
+    textures: &[Arc<Texture>],
+) {
     match *op {
         Op::Info { dst } => {
-            regs[dst as usize] = splat(ctx.t);
-            regs[dst as usize + 1] = splat(ctx.root_uv.x);
-            regs[dst as usize + 2] = splat(ctx.root_uv.y);
+            put(regs, dst, 0, splat(ctx.t));
+            put(regs, dst, 1, splat(ctx.root_uv.x));
+            put(regs, dst, 2, splat(ctx.root_uv.y));
         }
         Op::Gradient {
             dst,
@@ -297,7 +328,7 @@ fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture
             if smooth {
                 s = s * s * (3.0 - 2.0 * s);
             }
-            regs[dst as usize] = lerp(root.get(regs), tip.get(regs), splat(s));
+            put(regs, dst, 0, lerp(root.get(regs), tip.get(regs), splat(s)));
         }
         Op::StrandRandom {
             dst,
@@ -308,13 +339,13 @@ fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture
             cmax,
         } => {
             let u = splat(unit_random(ctx.strand, seed, STREAM_STRAND_RANDOM));
-            regs[dst as usize] = lerp(min.get(regs), max.get(regs), u);
-            regs[dst as usize + 1] = lerp(cmin.get(regs), cmax.get(regs), u);
+            put(regs, dst, 0, lerp(min.get(regs), max.get(regs), u));
+            put(regs, dst, 1, lerp(cmin.get(regs), cmax.get(regs), u));
         }
         Op::Texture { dst, tex, wrap } => {
-            let c = textures[tex as usize].sample(ctx.root_uv.x, ctx.root_uv.y, wrap);
-            regs[dst as usize] = c;
-            regs[dst as usize + 1] = splat(c.x);
+            let c = Vec3A::from(textures[tex as usize].sample(ctx.root_uv.x, ctx.root_uv.y, wrap));
+            put(regs, dst, 0, c);
+            put(regs, dst, 1, splat(c.x));
         }
         Op::Noise {
             dst,
@@ -328,26 +359,36 @@ fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture
             let (f, sf) = (freq.get(regs).x, scalp_freq.get(regs).x);
             let p = Vec3::new(ctx.t * f, ctx.root_uv.x * sf, ctx.root_uv.y * sf);
             let n = value_noise(p, seed, octaves);
-            regs[dst as usize] = lerp(min.get(regs), max.get(regs), splat(n));
+            put(regs, dst, 0, lerp(min.get(regs), max.get(regs), splat(n)));
         }
         Op::Mix { dst, a, b, f } => {
-            regs[dst as usize] = lerp(a.get(regs), b.get(regs), splat(f.get(regs).x));
+            put(
+                regs,
+                dst,
+                0,
+                lerp(a.get(regs), b.get(regs), splat(f.get(regs).x)),
+            );
         }
         Op::Math { dst, op, a, b, c } => {
             let (a, b) = (a.get(regs), b.get(regs));
-            regs[dst as usize] = match op {
-                MathOp::Add => a + b,
-                MathOp::Subtract => a - b,
-                MathOp::Multiply => a * b,
-                MathOp::Divide => Vec3::select(b.cmpeq(Vec3::ZERO), Vec3::ZERO, a / b),
-                MathOp::Power => {
-                    let a = a.max(Vec3::ZERO);
-                    Vec3::new(a.x.powf(b.x), a.y.powf(b.y), a.z.powf(b.z))
-                }
-                MathOp::Min => a.min(b),
-                MathOp::Max => a.max(b),
-                MathOp::Clamp => a.max(b).min(c.get(regs)),
-            };
+            put(
+                regs,
+                dst,
+                0,
+                match op {
+                    MathOp::Add => a + b,
+                    MathOp::Subtract => a - b,
+                    MathOp::Multiply => a * b,
+                    MathOp::Divide => Vec3A::select(b.cmpeq(Vec3A::ZERO), Vec3A::ZERO, a / b),
+                    MathOp::Power => {
+                        let a = a.max(Vec3A::ZERO);
+                        Vec3A::new(a.x.powf(b.x), a.y.powf(b.y), a.z.powf(b.z))
+                    }
+                    MathOp::Min => a.min(b),
+                    MathOp::Max => a.max(b),
+                    MathOp::Clamp => a.max(b).min(c.get(regs)),
+                },
+            );
         }
         Op::Remap {
             dst,
@@ -363,19 +404,24 @@ fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture
             let mut s = if span != 0.0 {
                 (v.get(regs) - splat(lo)) / span
             } else {
-                Vec3::select(v.get(regs).cmpge(splat(lo)), Vec3::ONE, Vec3::ZERO)
+                Vec3A::select(v.get(regs).cmpge(splat(lo)), Vec3A::ONE, Vec3A::ZERO)
             };
             if clamp {
-                s = s.clamp(Vec3::ZERO, Vec3::ONE);
+                s = s.clamp(Vec3A::ZERO, Vec3A::ONE);
             }
-            regs[dst as usize] = lerp(to_min.get(regs), to_max.get(regs), s);
+            put(regs, dst, 0, lerp(to_min.get(regs), to_max.get(regs), s));
         }
         Op::Hsv { dst, c, h, s, v } => {
-            let (hh, ss, vv) = rgb_to_hsv(c.get(regs).max(Vec3::ZERO));
-            regs[dst as usize] = hsv_to_rgb(
-                hh + h.get(regs).x / 360.0,
-                (ss * s.get(regs).x).clamp(0.0, 1.0),
-                vv * v.get(regs).x,
+            let (hh, ss, vv) = rgb_to_hsv(c.get(regs).max(Vec3A::ZERO).into());
+            put(
+                regs,
+                dst,
+                0,
+                Vec3A::from(hsv_to_rgb(
+                    hh + h.get(regs).x / 360.0,
+                    (ss * s.get(regs).x).clamp(0.0, 1.0),
+                    vv * v.get(regs).x,
+                )),
             );
         }
         Op::GlintNoise {
@@ -389,19 +435,33 @@ fn run(op: &Op, regs: &mut [Vec3], ctx: &ShadingContext, textures: &[Arc<Texture
             let (lo, hi) = (amin.get(regs).x, amax.get(regs).x);
             let u = unit_random(ctx.strand, seed, STREAM_GLINT_ANGLE);
             let a = lo + (hi - lo) * u;
-            let a = (a / GLINT_ANGLE_STEP_DEG).round() * GLINT_ANGLE_STEP_DEG;
+            let a = fast_floor(a / GLINT_ANGLE_STEP_DEG + 0.5) * GLINT_ANGLE_STEP_DEG;
             let k = unit_random(ctx.strand, seed, STREAM_GLINT_INTENSITY);
             let j = jitter.get(regs).x;
-            regs[dst as usize] = splat(a);
-            regs[dst as usize + 1] =
-                splat(intensity.get(regs).x * (1.0 + j * (2.0 * k - 1.0)).max(0.0));
+            put(regs, dst, 0, splat(a));
+            put(
+                regs,
+                dst,
+                1,
+                splat(intensity.get(regs).x * (1.0 + j * (2.0 * k - 1.0)).max(0.0)),
+            );
         }
         Op::SigmaMelanin { dst, eu, pheo } => {
-            regs[dst as usize] = sigma_a_from_concentration(eu.get(regs).x, pheo.get(regs).x);
+            put(
+                regs,
+                dst,
+                0,
+                sigma_a_from_concentration(eu.get(regs).x, pheo.get(regs).x).into(),
+            );
         }
         Op::SigmaColor { dst, color, beta_n } => {
-            let c = color.get(regs).clamp(Vec3::splat(1e-4), Vec3::ONE);
-            regs[dst as usize] = sigma_a_from_reflectance(c, beta_n.get(regs).x);
+            let c = color.get(regs).clamp(Vec3A::splat(1e-4), Vec3A::ONE);
+            put(
+                regs,
+                dst,
+                0,
+                sigma_a_from_reflectance(c.into(), beta_n.get(regs).x).into(),
+            );
         }
     }
 }
@@ -535,18 +595,18 @@ fn write_field(m: &mut Material, f: Field, v: Vec3) {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Patch {
     field: Field,
-    reg: u16,
+    reg: R,
     lo: f32,
     hi: f32,
-    fallback: Vec3,
+    fallback: Vec3A,
 }
 
 impl Patch {
     #[inline(always)]
-    fn value(&self, regs: &[Vec3]) -> Vec3 {
-        let v = regs[self.reg as usize];
-        let c = v.clamp(Vec3::splat(self.lo), Vec3::splat(self.hi));
-        Vec3::select(v.is_finite_mask(), c, self.fallback)
+    fn value<const N: usize>(&self, regs: &[Vec3A; N]) -> Vec3 {
+        let v = self.reg.get(regs);
+        let c = v.clamp(Vec3A::splat(self.lo), Vec3A::splat(self.hi));
+        Vec3A::select(v.is_finite_mask(), c, self.fallback).into()
     }
 }
 
@@ -588,8 +648,10 @@ fn variation(flags: u8) -> Variation {
     }
 }
 
-/// Registers kept on the stack when the program fits (the common case).
-const STACK_REGS: usize = 32;
+/// The register file sizes run from the stack (powers of two: see [`R::get`]).
+const SIZE_CLASSES: [usize; 7] = [16, 32, 64, 128, 256, 512, 1024];
+/// Registers of the compile-time file (constants and folded values included).
+const MAX_COMPILE_REGS: usize = 4096;
 
 /// A compiled material graph: a constant-folded template and the per-point program.
 #[derive(Clone, Debug)]
@@ -601,7 +663,9 @@ pub struct CompiledMaterial {
     /// With linked coupling the multiple-scattering lobes mirror the single set per point.
     mirror_lobes: bool,
     textures: Vec<Arc<Texture>>,
-    registers: usize,
+    /// The register file before a point's program runs: constants preloaded, padded to the
+    /// size class the program runs in.
+    init: Vec<Vec3A>,
     inputs: Vec<MaterialInput>,
     node_count: usize,
     used_nodes: usize,
@@ -617,22 +681,43 @@ impl CompiledMaterial {
     /// The material at a shading point: the template with the varying inputs written in.
     #[inline]
     pub fn material_at(&self, ctx: &ShadingContext) -> Material {
-        let mut m = self.template;
         if self.is_constant() {
-            return m;
+            return self.template;
         }
-        if self.registers <= STACK_REGS {
-            let mut regs = [Vec3::ZERO; STACK_REGS];
-            self.eval_into(ctx, &mut regs, &mut m);
-        } else {
-            let mut regs = vec![Vec3::ZERO; self.registers];
-            self.eval_into(ctx, &mut regs, &mut m);
+        self.varying_material_at(ctx)
+    }
+
+    #[inline(never)]
+    fn varying_material_at(&self, ctx: &ShadingContext) -> Material {
+        let mut m = self.template;
+        // Fixed-size register files live on the stack and start as one copy of `init`.
+        match self.init.len() {
+            16 => self.eval_fixed::<16>(ctx, &mut m),
+            32 => self.eval_fixed::<32>(ctx, &mut m),
+            64 => self.eval_fixed::<64>(ctx, &mut m),
+            128 => self.eval_fixed::<128>(ctx, &mut m),
+            256 => self.eval_fixed::<256>(ctx, &mut m),
+            512 => self.eval_fixed::<512>(ctx, &mut m),
+            _ => self.eval_fixed::<1024>(ctx, &mut m),
         }
         m
     }
 
     #[inline(always)]
-    fn eval_into(&self, ctx: &ShadingContext, regs: &mut [Vec3], m: &mut Material) {
+    fn eval_fixed<const N: usize>(&self, ctx: &ShadingContext, m: &mut Material) {
+        // `init` has exactly N entries (compile pads it), so this is one copy.
+        let mut regs: [Vec3A; N] =
+            <[Vec3A; N]>::try_from(&self.init[..]).unwrap_or([Vec3A::ZERO; N]);
+        self.eval_into(ctx, &mut regs, m);
+    }
+
+    #[inline(always)]
+    fn eval_into<const N: usize>(
+        &self,
+        ctx: &ShadingContext,
+        regs: &mut [Vec3A; N],
+        m: &mut Material,
+    ) {
         for op in &self.ops {
             run(op, regs, ctx, &self.textures);
         }
@@ -768,7 +853,14 @@ struct Compiler<'a, 'd> {
     /// Per node: the Src of each output (None: not yet compiled or not a map).
     outs: Vec<Option<Vec<(Src, u8)>>>,
     ops: Vec<Op>,
-    reg_count: usize,
+    /// The register file at compile time: constants, folded values and outputs.
+    init: Box<[Vec3A; MAX_COMPILE_REGS]>,
+    /// Registers allocated in `init`.
+    n_regs: usize,
+    /// More registers were needed than `MAX_COMPILE_REGS`.
+    overflow: bool,
+    /// Constant registers by value bits, so repeated constants share a register.
+    consts: HashMap<[u32; 3], u16>,
     textures: Vec<Arc<Texture>>,
     patches: Vec<Patch>,
     inputs: Vec<MaterialInput>,
@@ -782,7 +874,10 @@ impl<'a, 'd> Compiler<'a, 'd> {
             an,
             outs: vec![None; n],
             ops: Vec::new(),
-            reg_count: 0,
+            init: Box::new([Vec3A::ZERO; MAX_COMPILE_REGS]),
+            n_regs: 0,
+            overflow: false,
+            consts: HashMap::new(),
             textures: Vec::new(),
             patches: Vec::new(),
             inputs: Vec::new(),
@@ -855,7 +950,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
             ($c:expr, $name:expr) => {{
                 let (s, f) = $c.src(i, $name);
                 deps |= f;
-                s
+                $c.reg_of(s)
             }};
         }
         let dst = 0u16; // rebased by `emit`
@@ -973,17 +1068,51 @@ impl<'a, 'd> Compiler<'a, 'd> {
         self.outs[i] = Some(outs);
     }
 
-    /// Folds `op` when it depends on nothing, else appends it to the program with fresh
-    /// registers. Returns the Src of each of its `n_out` outputs.
-    fn emit(&mut self, op: Op, n_out: usize, deps: u8) -> Vec<(Src, u8)> {
-        if deps == 0 {
-            let mut regs = [Vec3::ZERO; 4];
-            run(&op, &mut regs, &ShadingContext::default(), &self.textures);
-            return (0..n_out).map(|k| (Src::Const(regs[k]), 0)).collect();
+    /// A register holding `s`: its own, or a (shared) constant register.
+    fn reg_of(&mut self, s: Src) -> R {
+        match s {
+            Src::Reg(r) => R(r),
+            Src::Const(v) => {
+                let key = v.to_array().map(f32::to_bits);
+                if let Some(&r) = self.consts.get(&key) {
+                    return R(r);
+                }
+                let r = self.alloc(1);
+                self.init[r as usize] = v.into();
+                self.consts.insert(key, r);
+                R(r)
+            }
         }
-        let base = self.reg_count as u16;
-        self.reg_count += n_out;
-        self.ops.push(rebase(op, base));
+    }
+
+    fn alloc(&mut self, n: usize) -> u16 {
+        if self.n_regs + n > MAX_COMPILE_REGS {
+            // Reported by `build`; keep compiling into register 0 meanwhile.
+            self.overflow = true;
+            return 0;
+        }
+        let base = self.n_regs;
+        self.n_regs += n;
+        base as u16
+    }
+
+    /// Folds `op` when it depends on nothing (running it on the compile-time register file),
+    /// else appends it to the program. Returns the Src of each of its `n_out` outputs.
+    fn emit(&mut self, op: Op, n_out: usize, deps: u8) -> Vec<(Src, u8)> {
+        let base = self.alloc(n_out);
+        let op = rebase(op, base);
+        if deps == 0 {
+            run(
+                &op,
+                &mut self.init,
+                &ShadingContext::default(),
+                &self.textures,
+            );
+            return (0..n_out)
+                .map(|k| (Src::Const(self.init[base as usize + k].into()), 0))
+                .collect();
+        }
+        self.ops.push(op);
         (0..n_out)
             .map(|k| (Src::Reg(base + k as u16), deps))
             .collect()
@@ -1011,10 +1140,10 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 let (lo, hi) = def.hard_range;
                 self.patches.push(Patch {
                     field,
-                    reg,
+                    reg: R(reg),
                     lo: lo as f32,
                     hi: hi as f32,
-                    fallback: default_vec(def),
+                    fallback: default_vec(def).into(),
                 });
                 self.inputs.push(MaterialInput {
                     field: label.to_string(),
@@ -1227,6 +1356,14 @@ impl<'a, 'd> Compiler<'a, 'd> {
             }
         }
         let used_nodes = self.used.iter().filter(|&&u| u).count();
+        let init = compact(&mut self.ops, &mut self.patches, &self.init[..self.n_regs]);
+        if self.overflow || init.len() > SIZE_CLASSES[SIZE_CLASSES.len() - 1] {
+            return Err(Diagnostic::global(format!(
+                "the graph is too large: its per-point program needs more than {} values",
+                SIZE_CLASSES[SIZE_CLASSES.len() - 1]
+            ))
+            .into());
+        }
         Ok(CompiledMaterial {
             name: self.an.doc.name.clone(),
             template: m,
@@ -1234,7 +1371,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
             patches: self.patches,
             mirror_lobes,
             textures: self.textures,
-            registers: self.reg_count,
+            init,
             inputs: self.inputs,
             node_count: self.an.doc.nodes.len(),
             used_nodes,
@@ -1270,6 +1407,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
         let (op, deps, source) = if color_given {
             let (color, f1) = self.src(p, "color");
             let (beta_n, f2) = self.src(p, "beta_n");
+            let (color, beta_n) = (self.reg_of(color), self.reg_of(beta_n));
             (
                 Op::SigmaColor {
                     dst: 0,
@@ -1282,6 +1420,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
         } else {
             let (eu, f1) = self.src(p, "eumelanin");
             let (pheo, f2) = self.src(p, "pheomelanin");
+            let (eu, pheo) = (self.reg_of(eu), self.reg_of(pheo));
             (Op::SigmaMelanin { dst: 0, eu, pheo }, f1 | f2, "eumelanin")
         };
         let outs = self.emit(op, 1, deps);
@@ -1301,10 +1440,10 @@ impl<'a, 'd> Compiler<'a, 'd> {
             Src::Reg(reg) => {
                 self.patches.push(Patch {
                     field: Field::SigmaA,
-                    reg,
+                    reg: R(reg),
                     lo: 0.0,
                     hi: f32::INFINITY,
-                    fallback: PhysicalParams::default().sigma_a,
+                    fallback: PhysicalParams::default().sigma_a.into(),
                 });
                 self.inputs.push(MaterialInput {
                     field: label,
@@ -1315,6 +1454,104 @@ impl<'a, 'd> Compiler<'a, 'd> {
             }
         }
     }
+}
+
+/// The registers an op reads, and its first destination with the number it writes.
+fn operands(op: &mut Op) -> (Vec<&mut R>, &mut u16, usize) {
+    match op {
+        Op::Info { dst } => (vec![], dst, 3),
+        Op::Gradient {
+            dst,
+            root,
+            tip,
+            start,
+            end,
+            ..
+        } => (vec![root, tip, start, end], dst, 1),
+        Op::StrandRandom {
+            dst,
+            min,
+            max,
+            cmin,
+            cmax,
+            ..
+        } => (vec![min, max, cmin, cmax], dst, 2),
+        Op::Texture { dst, .. } => (vec![], dst, 2),
+        Op::Noise {
+            dst,
+            freq,
+            scalp_freq,
+            min,
+            max,
+            ..
+        } => (vec![freq, scalp_freq, min, max], dst, 1),
+        Op::Mix { dst, a, b, f } => (vec![a, b, f], dst, 1),
+        Op::Math { dst, a, b, c, .. } => (vec![a, b, c], dst, 1),
+        Op::Remap {
+            dst,
+            v,
+            from_min,
+            from_max,
+            to_min,
+            to_max,
+            ..
+        } => (vec![v, from_min, from_max, to_min, to_max], dst, 1),
+        Op::Hsv { dst, c, h, s, v } => (vec![c, h, s, v], dst, 1),
+        Op::GlintNoise {
+            dst,
+            amin,
+            amax,
+            intensity,
+            jitter,
+            ..
+        } => (vec![amin, amax, intensity, jitter], dst, 2),
+        Op::SigmaMelanin { dst, eu, pheo } => (vec![eu, pheo], dst, 1),
+        Op::SigmaColor { dst, color, beta_n } => (vec![color, beta_n], dst, 1),
+    }
+}
+
+/// Keeps only the registers the program touches (folded intermediates and constants used
+/// only at compile time drop out), renumbers them in order (so multi-output blocks stay
+/// contiguous) and pads the register file to its size class.
+fn compact(ops: &mut [Op], patches: &mut [Patch], init: &[Vec3A]) -> Vec<Vec3A> {
+    if ops.is_empty() && patches.is_empty() {
+        return Vec::new();
+    }
+    let mut used = vec![false; init.len()];
+    for op in ops.iter_mut() {
+        let (reads, dst, n) = operands(op);
+        for r in reads {
+            used[r.0 as usize] = true;
+        }
+        for k in 0..n {
+            used[*dst as usize + k] = true;
+        }
+    }
+    for p in patches.iter() {
+        used[p.reg.0 as usize] = true;
+    }
+    let mut map = vec![0u16; init.len()];
+    let mut out = Vec::new();
+    for (i, &u) in used.iter().enumerate() {
+        if u {
+            map[i] = out.len() as u16;
+            out.push(init[i]);
+        }
+    }
+    for op in ops.iter_mut() {
+        let (reads, dst, _) = operands(op);
+        for r in reads {
+            r.0 = map[r.0 as usize];
+        }
+        *dst = map[*dst as usize];
+    }
+    for p in patches.iter_mut() {
+        p.reg.0 = map[p.reg.0 as usize];
+    }
+    if let Some(&class) = SIZE_CLASSES.iter().find(|&&c| c >= out.len()) {
+        out.resize(class, Vec3A::ZERO);
+    }
+    out
 }
 
 /// `op` with its destination register(s) starting at `base`.
@@ -1340,16 +1577,16 @@ fn rebase(op: Op, base: u16) -> Op {
 /// A literal input (or its default) as a register value: numbers splatted, f64 → f32 once.
 fn literal_vec(node: &NodeDoc, def: &InputDef) -> Vec3 {
     match literal_or_default(node, def) {
-        Some(InputValue::Float(v)) => splat(v as f32),
+        Some(InputValue::Float(v)) => Vec3::splat(v as f32),
         Some(InputValue::Color(c)) => Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
-        Some(InputValue::Bool(b)) => splat(if b { 1.0 } else { 0.0 }),
+        Some(InputValue::Bool(b)) => Vec3::splat(if b { 1.0 } else { 0.0 }),
         _ => Vec3::ZERO,
     }
 }
 
 fn default_vec(def: &InputDef) -> Vec3 {
     match def.default {
-        DefaultValue::Float(v) => splat(v as f32),
+        DefaultValue::Float(v) => Vec3::splat(v as f32),
         DefaultValue::Color(c) => Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32),
         _ => Vec3::ZERO,
     }

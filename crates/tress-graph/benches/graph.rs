@@ -1,0 +1,119 @@
+//! Graph benchmarks: compiling a 100-node graph, per-point evaluation of a varying graph with
+//! 10 map nodes, and a constant graph per point.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use glam::Vec2;
+use std::hint::black_box;
+use std::path::Path;
+use tress_graph::{compile, load_str, Document, ShadingContext};
+
+/// A 100-node graph: 94 chained map nodes feeding the four lobes, the dual node and the output.
+fn hundred_nodes() -> Document {
+    let mut nodes = vec![r#"{"id": "s", "type": "strand_info"}"#.to_string()];
+    let ops = ["add", "multiply", "min", "max", "subtract"];
+    for k in 1..94 {
+        let prev = if k == 1 {
+            r#"{"from": "s", "output": "t"}"#.to_string()
+        } else {
+            format!(r#"{{"from": "m{}"}}"#, k - 1)
+        };
+        nodes.push(format!(
+            r#"{{"id": "m{k}", "type": "math", "inputs": {{"operation": "{}", "a": {prev}, "b": 0.{k}}}}}"#,
+            ops[k % ops.len()]
+        ));
+    }
+    nodes.push(r#"{"id": "r", "type": "r_lobe", "inputs": {"intensity": {"from": "m93"}}}"#.into());
+    nodes.push(r#"{"id": "tt", "type": "tt_lobe", "inputs": {"color": {"from": "m50"}}}"#.into());
+    nodes.push(r#"{"id": "trt", "type": "trt_lobe", "inputs": {"width": {"from": "m20"}}}"#.into());
+    nodes.push(r#"{"id": "g", "type": "glints"}"#.into());
+    nodes.push(r#"{"id": "ms", "type": "dual_scattering"}"#.into());
+    nodes.push(r#"{"id": "out", "type": "hair_material", "inputs": {"r": {"from": "r"}, "tt": {"from": "tt"}, "trt": {"from": "trt"}, "glints": {"from": "g"}, "multiple": {"from": "ms"}}}"#.into());
+    assert_eq!(nodes.len(), 100);
+    let text = format!(
+        r#"{{"format": "tress-material", "version": 1, "name": "big", "nodes": [{}]}}"#,
+        nodes.join(",")
+    );
+    load_str(&text, "bench").expect("bench graph loads")
+}
+
+/// A varying graph with 10 map nodes (per point and per strand) feeding every lobe.
+const VARYING: &str = r#"{"format": "tress-material", "version": 1, "name": "varying", "nodes": [
+  {"id": "grad", "type": "strand_gradient", "inputs": {"root": [0.2, 0.1, 0.05], "tip": [0.9, 0.7, 0.4]}},
+  {"id": "rnd", "type": "strand_random", "inputs": {"color_min": [0.8, 0.8, 0.8], "color_max": [1.1, 1.1, 1.1], "min": 0.1, "max": 0.3, "seed": 3}},
+  {"id": "tint", "type": "math", "inputs": {"operation": "multiply", "a": {"from": "grad"}, "b": {"from": "rnd", "output": "color"}}},
+  {"id": "hsv", "type": "hsv_adjust", "inputs": {"color": {"from": "tint"}, "saturation": 1.1, "value": 0.9}},
+  {"id": "mix", "type": "mix", "inputs": {"a": {"from": "tint"}, "b": [1, 1, 1], "factor": 0.3}},
+  {"id": "info", "type": "strand_info"},
+  {"id": "rm", "type": "remap", "inputs": {"value": {"from": "info", "output": "t"}, "to_min": 4, "to_max": 8}},
+  {"id": "wide", "type": "math", "inputs": {"operation": "add", "a": {"from": "rm"}, "b": 6}},
+  {"id": "gn", "type": "glint_noise", "inputs": {"seed": 11}},
+  {"id": "ri", "type": "math", "inputs": {"operation": "multiply", "a": {"from": "rnd", "output": "value"}, "b": 0.8}},
+  {"id": "r", "type": "r_lobe", "inputs": {"intensity": {"from": "ri"}, "width": {"from": "rm"}}},
+  {"id": "tt", "type": "tt_lobe", "inputs": {"color": {"from": "tint"}}},
+  {"id": "trt", "type": "trt_lobe", "inputs": {"color": {"from": "hsv"}, "width": {"from": "wide"}}},
+  {"id": "g", "type": "glints", "inputs": {"color": {"from": "mix"}, "intensity": {"from": "gn", "output": "intensity"}, "angle_min": {"from": "gn", "output": "angle"}, "angle_max": {"from": "gn", "output": "angle"}}},
+  {"id": "ms", "type": "dual_scattering"},
+  {"id": "out", "type": "hair_material", "inputs": {"r": {"from": "r"}, "tt": {"from": "tt"}, "trt": {"from": "trt"}, "glints": {"from": "g"}, "multiple": {"from": "ms"}}}
+]}"#;
+
+fn contexts() -> Vec<ShadingContext> {
+    (0..1024u32)
+        .map(|k| ShadingContext {
+            strand: k / 16,
+            t: (k % 16) as f32 / 15.0,
+            root_uv: Vec2::new((k % 37) as f32 / 37.0, (k % 41) as f32 / 41.0),
+            ..Default::default()
+        })
+        .collect()
+}
+
+fn benches(c: &mut Criterion) {
+    let big = hundred_nodes();
+    c.bench_function("compile_100_nodes", |b| {
+        b.iter(|| compile(black_box(&big), Path::new(".")).expect("compiles"))
+    });
+
+    let varying = compile(&load_str(VARYING, "bench").unwrap(), Path::new(".")).unwrap();
+    assert!(!varying.is_constant());
+    let ctxs = contexts();
+    let mut i = 0usize;
+    c.bench_function("material_at_varying_10_maps", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            varying.material_at(black_box(&ctxs[i]))
+        })
+    });
+
+    let blonde_text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../graphs/blonde.json"),
+    )
+    .unwrap();
+    let constant = compile(&load_str(&blonde_text, "blonde").unwrap(), Path::new(".")).unwrap();
+    assert!(constant.is_constant());
+    c.bench_function("material_at_constant", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            constant.material_at(black_box(&ctxs[i]))
+        })
+    });
+    // Calibration: the bare cost of producing a Material value (what a constant graph pays
+    // through `material_at`); `constant_material()` hands out a reference for free.
+    let template = *constant.constant_material().unwrap();
+    c.bench_function("copy_material_value", |b| b.iter(|| *black_box(&template)));
+    c.bench_function("constant_material_ref", |b| {
+        b.iter(|| {
+            black_box(&constant)
+                .constant_material()
+                .map(|m| m as *const _)
+        })
+    });
+}
+
+criterion_group! {
+    name = graph;
+    config = Criterion::default()
+        .warm_up_time(std::time::Duration::from_millis(500))
+        .measurement_time(std::time::Duration::from_secs(2));
+    targets = benches
+}
+criterion_main!(graph);
