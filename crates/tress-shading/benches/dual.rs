@@ -81,6 +81,15 @@ fn bench_dual(c: &mut Criterion) {
             black_box(r)
         })
     });
+    c.bench_function("dual_eval_hair_count_n3", |b| {
+        let mut i = 0usize;
+        b.iter(|| {
+            let (wo, wi) = d[i & 255];
+            let r = dual.eval_hair_count(black_box(wo), black_box(wi), i as u32, black_box(3.0));
+            i += 1;
+            black_box(r)
+        })
+    });
     let mut g = c.benchmark_group("physical");
     g.sample_size(10);
     let pp = PhysicalParams::default();

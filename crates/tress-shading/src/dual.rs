@@ -16,7 +16,7 @@ use crate::energy::{normalization_scale, AzimuthalIntegrals, LobeShapes, Normali
 use crate::frame::PairAngles;
 use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
 use crate::{check_finite, check_finite_rgb, ParamError, Rgb};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use serde::{Deserialize, Serialize, Serializer};
 use std::collections::HashMap;
 use std::f32::consts::{FRAC_PI_2, PI};
@@ -467,30 +467,55 @@ pub fn back_scatter_terms(
     beta_b2: f32,
     d_b: f32,
 ) -> (f32, f32, f32) {
-    let af = if a_f > 0.0 { a_f.min(A_MAX) } else { 0.0 };
-    let ab = if a_b > 0.0 { a_b.min(1.0 - af) } else { 0.0 };
-    let bf2 = beta_f2.max(0.0);
-    let bb2 = beta_b2.max(0.0);
+    let v = Vec3A::splat;
+    let (a, d, s) = back_scatter_terms_rgb(
+        v(a_f),
+        v(a_b),
+        v(alpha_f),
+        v(alpha_b),
+        v(beta_f2),
+        v(beta_b2),
+        d_b,
+    );
+    (a.x, d.x, s.x)
+}
+
+/// [`back_scatter_terms`] for the three channels at once (SIMD where it helps).
+#[inline]
+fn back_scatter_terms_rgb(
+    a_f: Vec3A,
+    a_b: Vec3A,
+    alpha_f: Vec3A,
+    alpha_b: Vec3A,
+    beta_f2: Vec3A,
+    beta_b2: Vec3A,
+    d_b: f32,
+) -> (Vec3A, Vec3A, Vec3A) {
+    // max(NaN, 0) is 0 here (SSE returns the second operand), so NaN inputs read as 0.
+    let af = a_f.max(Vec3A::ZERO).min(Vec3A::splat(A_MAX));
+    let ab = a_b.max(Vec3A::ZERO).min(Vec3A::ONE - af);
+    let bf2 = beta_f2.max(Vec3A::ZERO);
+    let bb2 = beta_b2.max(Vec3A::ZERO);
     let af2 = af * af;
     let ab2 = ab * ab;
     let ab3 = ab2 * ab;
-    let one = 1.0 - af2;
+    let one = Vec3A::ONE - af2;
     let one2 = one * one;
-    let inv_one = 1.0 / one;
+    let inv_one = one.recip();
     let inv_one2 = inv_one * inv_one;
     let inv_one3 = inv_one2 * inv_one;
     let big_a = ab * af2 * inv_one + ab3 * af2 * inv_one3;
-    let delta = alpha_b * (1.0 - 2.0 * ab2 * inv_one2)
+    let delta = alpha_b * (Vec3A::ONE - 2.0 * ab2 * inv_one2)
         + alpha_f * (2.0 * one2 + 4.0 * af2 * ab2) * inv_one3;
-    let lead = 1.0 + d_b * af2;
+    let lead = Vec3A::ONE + d_b * af2;
+    let s1 = (2.0 * bf2 + bb2).sqrt();
+    let s3 = (2.0 * bf2 + 3.0 * bb2).sqrt();
     let den = ab + ab3 * (2.0 * bf2.sqrt() + 3.0 * bb2.sqrt());
-    let sigma = if den > 1e-30 {
-        lead * (ab * (2.0 * bf2 + bb2).sqrt() + ab3 * (2.0 * bf2 + 3.0 * bb2).sqrt()) / den
-    } else {
-        // The limit ā_b → 0.
-        lead * (2.0 * bf2 + bb2).sqrt()
-    };
-    (big_a, delta, sigma)
+    let num = ab * s1 + ab3 * s3;
+    // ā_b → 0: the limit.
+    let ok = den.cmpgt(Vec3A::splat(1e-30));
+    let ratio = Vec3A::select(ok, num / den.max(Vec3A::splat(1e-30)), s1);
+    (big_a, delta, lead * ratio)
 }
 
 /// Smallest variance of a back-scattering lobe after narrowing: (0.5°)².
@@ -668,6 +693,30 @@ impl DualAfc {
         adjust: Option<&Adjust>,
     ) -> DualSample {
         let a = PairAngles::of(wo, wi);
+        self.eval_pair(&a, strand, fs, adjust, None)
+    }
+
+    /// The global terms for `n` hairs in front of the light ω_i and P of that light in one
+    /// call: the same as [`DualAfc::forward_from_hair_count`] at ω_i's inclination followed by
+    /// [`DualAfc::eval`], bit for bit, with the table lookup shared (cheaper per light).
+    #[inline]
+    pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, strand: u32, n: f32) -> DualSample {
+        let a = PairAngles::of(wo, wi);
+        let att = self.attenuations(a.theta_i);
+        let fs = hair_count(n, self.d_f, || att);
+        self.eval_pair(&a, strand, &fs, Some(&self.adjust), Some(att))
+    }
+
+    #[inline]
+    fn eval_pair(
+        &self,
+        a: &PairAngles,
+        strand: u32,
+        fs: &ForwardScatter,
+        adjust: Option<&Adjust>,
+        att: Option<DualTerms>,
+    ) -> DualSample {
+        let a = *a;
         let g = Globals::of(fs);
         let mut out = DualSample::default();
         if g.has_direct {
@@ -677,7 +726,8 @@ impl DualAfc {
                 .scaled(Vec3::splat(g.delta));
         }
         if g.has_direct || g.has_scatter {
-            let t = self.terms(a.theta_i);
+            let att = att.unwrap_or_else(|| self.attenuations(a.theta_i));
+            let t = with_back_terms(att, self.d_b);
             let n_g = &self.tables.n_g;
             let (back, forward) = assemble(&a, &t, &g, adjust, self.d_f, self.d_b, |sf2| {
                 let th = a.theta_h;
@@ -708,29 +758,37 @@ fn combine_lobes(
     var: &[f32],
     mode: Normalization,
 ) -> DualTerms {
-    let (mut eb, mut ef) = (Vec3::ZERO, Vec3::ZERO);
-    let (mut sb, mut sf) = (Vec3::ZERO, Vec3::ZERO);
-    let (mut vb, mut vf) = (Vec3::ZERO, Vec3::ZERO);
+    let (mut eb, mut ef) = (Vec3A::ZERO, Vec3A::ZERO);
+    let (mut sb, mut sf) = (Vec3A::ZERO, Vec3A::ZERO);
+    let (mut vb, mut vf) = (Vec3A::ZERO, Vec3A::ZERO);
     for k in 0..back.len() {
-        eb += back[k];
-        ef += fwd[k];
-        sb += back[k] * shift[k];
-        sf += fwd[k] * shift[k];
-        vb += back[k] * var[k];
-        vf += fwd[k] * var[k];
+        let (b, f) = (Vec3A::from(back[k]), Vec3A::from(fwd[k]));
+        eb += b;
+        ef += f;
+        sb += b * shift[k];
+        sf += f * shift[k];
+        vb += b * var[k];
+        vf += f * var[k];
     }
-    let scale = normalization_scale(eb + ef, mode);
+    let scale = normalization_scale((eb + ef).into(), mode);
     // A channel without energy has no mean: 0 (its lobes are 0 anyway).
-    let inv = |e: Rgb| map3(e, e, |e, _| if e.abs() > 1e-30 { 1.0 / e } else { 0.0 });
+    let inv = |e: Vec3A| {
+        let ok = e.abs().cmpgt(Vec3A::splat(1e-30));
+        Vec3A::select(
+            ok,
+            Vec3A::ONE / Vec3A::select(ok, e, Vec3A::ONE),
+            Vec3A::ZERO,
+        )
+    };
     let (inv_f, inv_b) = (inv(ef), inv(eb));
     DualTerms {
         scale,
-        a_f: ef * scale,
-        a_b: eb * scale,
-        alpha_f: sf * inv_f,
-        alpha_b: sb * inv_b,
-        beta_f2: vf * inv_f,
-        beta_b2: vb * inv_b,
+        a_f: (ef * scale).into(),
+        a_b: (eb * scale).into(),
+        alpha_f: (sf * inv_f).into(),
+        alpha_b: (sb * inv_b).into(),
+        beta_f2: (vf * inv_f).into(),
+        beta_b2: (vb * inv_b).into(),
         big_a_b: Vec3::ZERO,
         delta_b: Vec3::ZERO,
         sigma_b: Vec3::ZERO,
@@ -740,24 +798,34 @@ fn combine_lobes(
 /// `t` with A_b, Δ_b, σ_b filled in per channel.
 #[inline]
 fn with_back_terms(mut t: DualTerms, d_b: f32) -> DualTerms {
-    let per_channel = |c: usize| {
-        back_scatter_terms(
-            t.a_f[c],
-            t.a_b[c],
-            t.alpha_f[c],
-            t.alpha_b[c],
-            t.beta_f2[c],
-            t.beta_b2[c],
-            d_b,
-        )
-    };
-    let [r, g, b] = [0, 1, 2].map(per_channel);
-    t.big_a_b = Vec3::new(r.0, g.0, b.0);
-    t.delta_b = Vec3::new(r.1, g.1, b.1);
-    t.sigma_b = Vec3::new(r.2, g.2, b.2);
+    let v = Vec3A::from;
+    let (a, d, s) = back_scatter_terms_rgb(
+        v(t.a_f),
+        v(t.a_b),
+        v(t.alpha_f),
+        v(t.alpha_b),
+        v(t.beta_f2),
+        v(t.beta_b2),
+        d_b,
+    );
+    t.big_a_b = a.into();
+    t.delta_b = d.into();
+    t.sigma_b = s.into();
     t
 }
 
+/// `v^n` per channel; whole hair counts (the common case) multiply instead of calling powf.
+#[inline]
+fn power(v: Rgb, n: f32) -> Rgb {
+    if n.fract() == 0.0 && n <= 64.0 {
+        let k = n as i32;
+        Vec3::new(v.x.powi(k), v.y.powi(k), v.z.powi(k))
+    } else {
+        Vec3::new(v.x.powf(n), v.y.powf(n), v.z.powf(n))
+    }
+}
+
+#[inline]
 fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> DualTerms) -> ForwardScatter {
     // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
     if n.is_nan() || n <= 0.0 {
@@ -775,7 +843,7 @@ fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> DualTerms) -> ForwardSca
         }
     } else {
         ForwardScatter {
-            t_f: Vec3::new(af.x.powf(n), af.y.powf(n), af.z.powf(n)) * d_f,
+            t_f: power(af, n) * d_f,
             sigma_f2,
             delta: 0.0,
         }
@@ -1186,6 +1254,13 @@ impl PhysicalDual {
     /// As [`DualAfc::forward_accumulate`].
     pub fn forward_accumulate(&self, thetas: &[f32]) -> ForwardScatter {
         accumulate(thetas, self.d_f, |th| self.attenuations(th))
+    }
+
+    /// [`PhysicalDual::forward_from_hair_count`] at ω_i's inclination, then
+    /// [`PhysicalDual::eval`].
+    pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, h: f32, n: f32) -> PhysicalDualSample {
+        let fs = self.forward_from_hair_count(crate::frame::DirAngles::of(wi).theta, n);
+        self.eval(wo, wi, h, &fs)
     }
 
     /// P of one light at offset `h`: physical lobes × δ plus back and forward scattering.

@@ -4,7 +4,8 @@
 
 use crate::afc::{AfcParams, PreparedAfc};
 use crate::dual::{
-    AfcMaterial, DualAfc, DualTerms, ForwardScatter, MultipleParams, PhysicalDual, TableCache,
+    AfcMaterial, DualAfc, DualSample, DualTerms, ForwardScatter, MultipleParams, PhysicalDual,
+    PhysicalDualSample, TableCache,
 };
 use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
 use crate::{ParamError, Rgb};
@@ -165,6 +166,36 @@ impl Shader {
         }
     }
 
+    /// [`Shader::forward_from_hair_count`] for `n` hairs in front of the light ω_i followed by
+    /// [`Shader::eval`], in one call (the AFC dual path shares its table lookup).
+    #[inline]
+    pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, strand: u32, h: f32, n: f32) -> ShadeSample {
+        match &self.kind {
+            Kind::AfcDual(d) => Self::from_dual(&d.eval_hair_count(wo, wi, strand, n)),
+            Kind::PhysicalDual(d) => Self::from_physical_dual(&d.eval_hair_count(wo, wi, h, n)),
+            _ => self.eval(wo, wi, strand, h, &ForwardScatter::none()),
+        }
+    }
+
+    fn from_dual(s: &DualSample) -> ShadeSample {
+        ShadeSample {
+            r: s.single.r,
+            tt: s.single.tt,
+            trt: s.single.trt,
+            glint: s.single.glint,
+            back: s.back,
+            forward: s.forward,
+        }
+    }
+
+    fn from_physical_dual(s: &PhysicalDualSample) -> ShadeSample {
+        ShadeSample {
+            back: s.back,
+            forward: s.forward,
+            ..ShadeSample::from_physical(&s.single)
+        }
+    }
+
     /// The parts of P for ω_o (toward the viewer) and ω_i (toward the light) in the fiber
     /// frame. `strand` picks the AFC glint angle, `h` the physical offset across the fiber;
     /// `fs` is ignored without multiple scattering.
@@ -188,26 +219,9 @@ impl Shader {
                     ..Default::default()
                 }
             }
-            Kind::AfcDual(d) => {
-                let s = d.eval(wo, wi, strand, fs);
-                ShadeSample {
-                    r: s.single.r,
-                    tt: s.single.tt,
-                    trt: s.single.trt,
-                    glint: s.single.glint,
-                    back: s.back,
-                    forward: s.forward,
-                }
-            }
+            Kind::AfcDual(d) => Self::from_dual(&d.eval(wo, wi, strand, fs)),
             Kind::Physical(p) => ShadeSample::from_physical(&PhysicalHair::new(p, h).eval(wo, wi)),
-            Kind::PhysicalDual(d) => {
-                let s = d.eval(wo, wi, h, fs);
-                ShadeSample {
-                    back: s.back,
-                    forward: s.forward,
-                    ..ShadeSample::from_physical(&s.single)
-                }
-            }
+            Kind::PhysicalDual(d) => Self::from_physical_dual(&d.eval(wo, wi, h, fs)),
         }
     }
 }

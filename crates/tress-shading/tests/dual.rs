@@ -572,3 +572,20 @@ fn bound_normalization_keeps_ten_times_intensities_from_blooming() {
     }
     eprintln!("largest multiple-scattering furnace at 10× intensities: {worst:.3}");
 }
+
+#[test]
+fn eval_hair_count_equals_forward_then_eval() {
+    let cache = TableCache::new();
+    let m = auburn();
+    let d = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache);
+    for (k, (wo, wi)) in random_pairs(500, 21).into_iter().enumerate() {
+        for n in [0.0f32, 0.25, 1.0, 2.0, 3.7, 12.0] {
+            let fs = d.forward_from_hair_count(DirAngles::of(wi).theta, n);
+            assert_eq!(
+                d.eval_hair_count(wo, wi, k as u32, n),
+                d.eval(wo, wi, k as u32, &fs),
+                "pair {k} n {n}"
+            );
+        }
+    }
+}

@@ -65,6 +65,11 @@ fn afc_shader_matches_the_functions_it_wraps() {
         );
         assert_eq!((s.back, s.forward), (d.back, d.forward));
         assert_eq!(s.total(), sum_of_parts(&s));
+        assert_eq!(dual_shader.eval_hair_count(wo, wi, strand, h, 2.5), s);
+        assert_eq!(
+            single_only.eval_hair_count(wo, wi, strand, h, 2.5),
+            single_only.eval(wo, wi, strand, h, &ForwardScatter::none())
+        );
         assert_eq!(
             dual_shader.forward_accumulate(&[th, 0.3]),
             dual.forward_accumulate(&[th, 0.3])
@@ -110,6 +115,7 @@ fn physical_shader_maps_the_lobes() {
             h,
             &multiple.forward_from_hair_count(th, 1.5),
         );
+        assert_eq!(multiple.eval_hair_count(wo, wi, k as u32, h, 1.5), s);
         assert_eq!(s.total(), sum_of_parts(&s));
         assert!(s.total().is_finite() && s.total().min_element() >= 0.0);
         assert_eq!(
