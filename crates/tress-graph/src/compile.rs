@@ -590,6 +590,83 @@ fn write_field(m: &mut Material, f: Field, v: Vec3) {
     }
 }
 
+/// Writes `v` into lobe field `f` of lobe set `p` (one flat match).
+#[inline(always)]
+fn write_lobe(p: &mut AfcParams, f: Field, v: Vec3) {
+    use Field::*;
+    use LobeKind::*;
+    let x = v.x;
+    match f {
+        Color(_, R) => p.r.color = v,
+        Color(_, Tt) => p.tt.color = v,
+        Color(_, Trt) => p.trt.color = v,
+        Color(_, Glints) => p.glints.color = Some(v),
+        Intensity(_, R) => p.r.intensity = x,
+        Intensity(_, Tt) => p.tt.intensity = x,
+        Intensity(_, Trt) => p.trt.intensity = x,
+        Intensity(_, Glints) => p.glints.intensity = x,
+        Shift(_, R) => p.r.shift = x,
+        Shift(_, Tt) => p.tt.shift = x,
+        Shift(_, _) => p.trt.shift = x,
+        Width(_, R) => p.r.width = x,
+        Width(_, Tt) => p.tt.width = x,
+        Width(_, _) => p.trt.width = x,
+        AzimuthalWidth(_, Glints) => p.glints.azimuthal_width = x,
+        AzimuthalWidth(_, _) => p.tt.azimuthal_width = x,
+        AngleMin(_) => p.glints.angle_min = x,
+        AngleMax(_) => p.glints.angle_max = x,
+        Seed(_) => p.seed = x as u32,
+        _ => {}
+    }
+}
+
+/// Writes `v` into field `f` of an AFC material.
+#[inline(always)]
+fn write_afc(a: &mut AfcMaterial, f: Field, v: Vec3) {
+    use Field::*;
+    let set = match f {
+        Color(s, _)
+        | Intensity(s, _)
+        | Shift(s, _)
+        | Width(s, _)
+        | AzimuthalWidth(s, _)
+        | AngleMin(s)
+        | AngleMax(s)
+        | Seed(s) => s,
+        _ => {
+            if let Some(mp) = &mut a.multiple {
+                write_dual(mp, f, v);
+            }
+            return;
+        }
+    };
+    match set {
+        Set::Single => write_lobe(&mut a.single, f, v),
+        Set::Multiple => {
+            if let Some(mp) = &mut a.multiple {
+                write_lobe(&mut mp.lobes, f, v);
+            }
+        }
+    }
+}
+
+/// Writes `v` into multiple-scattering control `f`.
+#[inline(always)]
+fn write_dual(mp: &mut MultipleParams, f: Field, v: Vec3) {
+    use Field::*;
+    match f {
+        ForwardColor => mp.forward_color = v,
+        ForwardIntensity => mp.forward_intensity = v.x,
+        BackColor => mp.back_color = v,
+        BackIntensity => mp.back_intensity = v.x,
+        BackShift => mp.back_shift_deg = v.x,
+        BackWidth => mp.back_width_deg = v.x,
+        DF => mp.d_f = v.x,
+        DB => mp.d_b = v.x,
+        _ => {}
+    }
+}
+
 /// A varying input: register `reg` written into `field`, clamped to the input's hard range
 /// (maps may compute anything); non-finite values fall back to the default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -721,16 +798,22 @@ impl CompiledMaterial {
         for op in &self.ops {
             run(op, regs, ctx, &self.textures);
         }
-        for p in &self.patches {
-            write_field(m, p.field, p.value(regs));
-        }
-        if self.mirror_lobes {
-            if let Material::Afc(AfcMaterial {
-                single,
-                multiple: Some(mp),
-            }) = m
-            {
-                mp.lobes = *single;
+        // Match the material once, then each patch is one jump to its field.
+        match m {
+            Material::Afc(a) => {
+                for p in &self.patches {
+                    write_afc(a, p.field, p.value(regs));
+                }
+                if self.mirror_lobes {
+                    if let Some(mp) = &mut a.multiple {
+                        mp.lobes = a.single;
+                    }
+                }
+            }
+            Material::Physical { .. } => {
+                for p in &self.patches {
+                    write_field(m, p.field, p.value(regs));
+                }
             }
         }
     }

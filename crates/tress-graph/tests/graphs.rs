@@ -250,3 +250,33 @@ fn compile_reports_errors_instead_of_compiling() {
     assert!(msg.contains("no output node"), "{msg}");
     assert_eq!(err.len(), 2, "{msg}");
 }
+
+#[test]
+fn compiled_materials_can_be_shared_across_render_threads() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<tress_graph::CompiledMaterial>();
+    let c = compile_file(&root().join("graphs/root_to_tip.json")).unwrap();
+    let c = &c;
+    let results: Vec<Material> = std::thread::scope(|s| {
+        let hs: Vec<_> = (0..4)
+            .map(|k| {
+                s.spawn(move || {
+                    c.material_at(&ShadingContext {
+                        strand: 42,
+                        t: 0.25 * k as f32,
+                        ..Default::default()
+                    })
+                })
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (k, m) in results.iter().enumerate() {
+        let again = c.material_at(&ShadingContext {
+            strand: 42,
+            t: 0.25 * k as f32,
+            ..Default::default()
+        });
+        assert_eq!(*m, again, "deterministic across threads");
+    }
+}
