@@ -698,6 +698,11 @@ fn longitudinal(
                 .map(|&s| (s, src.lobe_color(s, ti)))
                 .collect::<Vec<_>>(),
         );
+        let profiles = if src.afc().is_none() {
+            physical_profiles(src, ti, half)
+        } else {
+            Vec::new()
+        };
         for (&s, &color) in drawn.iter().zip(&colors) {
             let (points, shape) = match src.afc() {
                 Some(p) => {
@@ -717,7 +722,7 @@ fn longitudinal(
                         .collect();
                     (pts, (a, b))
                 }
-                None => physical_longitudinal(src, s, ti, half),
+                None => physical_longitudinal(&profiles, s),
             };
             let y_bar = (-0.5f32).exp();
             marks.push(Mark::VLine {
@@ -787,35 +792,40 @@ fn longitudinal(
     }
 }
 
-/// A physical lobe's longitudinal profile: its P integrated over φ (h-averaged) against θ_h at
-/// fixed θ_i, scaled to unit height, with the profile's mean and standard deviation.
-fn physical_longitudinal(
-    src: &Source,
-    s: Series,
-    ti: f32,
-    half: f32,
-) -> (Vec<[f32; 2]>, (f32, f32)) {
-    let Some(i) = lobe_index(s) else {
-        return (Vec::new(), (0.0, 0.0));
-    };
+/// The physical lobes' longitudinal profiles: each lobe's P integrated over φ (h-averaged)
+/// against θ_h at fixed θ_i, one evaluation per (θ_h, φ) for all lobes at once.
+fn physical_profiles(src: &Source, ti: f32, half: f32) -> Vec<(f32, [f32; 4])> {
     let step = 0.5f32;
     let n_phi = 48;
-    let mut pts = Vec::new();
     let n = (2.0 * half / step).round() as i32;
+    let mut out = Vec::new();
     for k in 0..=n {
         let th = -half + k as f32 * step;
         let to = 2.0 * th.to_radians() - ti;
         if to.abs() > std::f32::consts::FRAC_PI_2 {
             continue;
         }
-        let mut acc = 0.0;
+        let mut acc = [0.0f32; 4];
         for j in 0..n_phi {
             let phi =
                 -std::f32::consts::PI + (j as f32 + 0.5) * (std::f32::consts::TAU / n_phi as f32);
-            acc += luminance(src.eval(ti, to, phi, 0.0)[i]);
+            let e = src.eval(ti, to, phi, 0.0);
+            for (a, v) in acc.iter_mut().zip(e) {
+                *a += luminance(v);
+            }
         }
-        pts.push([th, acc]);
+        out.push((th, acc));
     }
+    out
+}
+
+/// One physical lobe's profile scaled to unit height, with its mean and standard deviation
+/// (degrees): the physical counterparts of an AFC lobe's shift and width.
+fn physical_longitudinal(profiles: &[(f32, [f32; 4])], s: Series) -> (Vec<[f32; 2]>, (f32, f32)) {
+    let Some(i) = lobe_index(s) else {
+        return (Vec::new(), (0.0, 0.0));
+    };
+    let mut pts: Vec<[f32; 2]> = profiles.iter().map(|(th, v)| [*th, v[i]]).collect();
     let peak = pts.iter().map(|p| p[1]).fold(0.0f32, f32::max);
     if peak > 0.0 {
         for p in &mut pts {
@@ -855,8 +865,15 @@ fn heatmap(main: &Source, cmp: Option<&Source>, opts: &PlotOptions, f: &Frame) -
             a[3],
         ];
         let rect = f.cartesian_rect(area);
-        let cols = ((rect[2] - rect[0]).round() as usize).clamp(8, 360);
-        let rows = ((rect[3] - rect[1]).round() as usize).clamp(8, 180);
+        // Cells are interpolated when drawn, so the grid need not match the pixels; the
+        // physical model (an average over h per cell) gets a coarser one.
+        let (max_c, max_r) = if src.afc().is_some() {
+            (240, 120)
+        } else {
+            (120, 90)
+        };
+        let cols = ((rect[2] - rect[0]).round() as usize).clamp(8, max_c);
+        let rows = ((rect[3] - rect[1]).round() as usize).clamp(8, max_r);
         let g = src.glint_angle_deg(opts.strand).unwrap_or(0.0).to_radians();
         let lobes: Vec<usize> = match opts.lobe {
             LobeSel::All => vec![0, 1, 2, 3],

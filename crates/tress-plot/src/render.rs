@@ -160,7 +160,12 @@ fn draw_panel(pm: &mut Pixmap, p: &Panel, m: &Metrics) {
             }
         }
     }
-    for c in &p.curves {
+    // The sum goes underneath, so the lobes it contains stay visible on top of it.
+    let is_sum = |c: &&Curve| c.series == crate::Series::Sum;
+    for c in p.curves.iter().filter(is_sum) {
+        draw_curve(pm, &p.axes, c, m);
+    }
+    for c in p.curves.iter().filter(|c| !is_sum(c)) {
         draw_curve(pm, &p.axes, c, m);
     }
     if m.docs && !p.caption.is_empty() {
@@ -259,12 +264,11 @@ fn draw_polar_frame(pm: &mut Pixmap, p: &Panel, m: &Metrics) {
             Align::Center,
         );
     }
-    let q = p.axes.to_pixel([-90.0, r_max]);
     text::draw(
         pm,
         &format!("radius: {}", p.x_label),
-        center_px[0] - radius_px,
-        q[1] + 3.0 * m.tick_px,
+        center_px[0] - radius_px - 2.0 * m.tick_px,
+        center_px[1] - radius_px,
         m.tick_px,
         style::TEXT_DIM,
         Align::Left,
@@ -281,19 +285,7 @@ fn draw_cartesian_frame(pm: &mut Pixmap, p: &Panel, m: &Metrics) {
         return;
     };
     if let Some(g) = &p.grid {
-        let cw = (r[2] - r[0]) / g.cols as f32;
-        let ch = (r[3] - r[1]) / g.rows as f32;
-        for row in 0..g.rows {
-            // Whole-pixel cell edges so cells tile exactly.
-            let y0 = (r[1] + row as f32 * ch).round();
-            let y1 = (r[1] + (row + 1) as f32 * ch).round();
-            for col in 0..g.cols {
-                let x0 = (r[0] + col as f32 * cw).round();
-                let x1 = (r[0] + (col + 1) as f32 * cw).round();
-                let v = g.values[row * g.cols + col] / g.v_max;
-                fill_rect(pm, [x0, y0, x1, y1], colormap(v));
-            }
-        }
+        draw_grid(pm, g, r);
     }
     let grid_w = (0.8 * m.s).max(0.8);
     let tick = if m.docs { 5.0 * m.s } else { 2.0 };
@@ -382,6 +374,42 @@ fn draw_cartesian_frame(pm: &mut Pixmap, p: &Panel, m: &Metrics) {
             style::TEXT,
             Align::Left,
         );
+    }
+}
+
+/// Fills `r` with the grid's values, bilinearly interpolated between cell centers and color
+/// mapped, writing pixels directly (one pass, no per-cell paths).
+fn draw_grid(pm: &mut Pixmap, g: &crate::layout::Grid, r: [f32; 4]) {
+    let x0 = r[0].round().max(0.0) as usize;
+    let y0 = r[1].round().max(0.0) as usize;
+    let x1 = (r[2].round() as usize).min(pm.width() as usize);
+    let y1 = (r[3].round() as usize).min(pm.height() as usize);
+    if x1 <= x0 || y1 <= y0 || g.cols == 0 || g.rows == 0 {
+        return;
+    }
+    let (wf, hf) = ((x1 - x0) as f32, (y1 - y0) as f32);
+    let at = |c: usize, rr: usize| g.values[rr * g.cols + c];
+    // Position of a pixel center in cell units, clamped to the outer cell centers.
+    let coord = |p: f32, n: usize| {
+        let u = (p * n as f32 - 0.5).clamp(0.0, (n - 1) as f32);
+        let i = (u.floor() as usize).min(n.saturating_sub(2));
+        (i, u - i as f32)
+    };
+    let width = pm.width() as usize;
+    let data = pm.data_mut();
+    for y in y0..y1 {
+        let (ry, fy) = coord((y - y0) as f32 / hf + 0.5 / hf, g.rows);
+        let ry1 = (ry + 1).min(g.rows - 1);
+        for x in x0..x1 {
+            let (cx, fx) = coord((x - x0) as f32 / wf + 0.5 / wf, g.cols);
+            let cx1 = (cx + 1).min(g.cols - 1);
+            let top = at(cx, ry) * (1.0 - fx) + at(cx1, ry) * fx;
+            let bot = at(cx, ry1) * (1.0 - fx) + at(cx1, ry1) * fx;
+            let v = top * (1.0 - fy) + bot * fy;
+            let c = colormap(v / g.v_max);
+            let i = (y * width + x) * 4;
+            data[i..i + 4].copy_from_slice(&[c[0], c[1], c[2], 255]);
+        }
     }
 }
 
