@@ -2,7 +2,10 @@
 //! root UV with a wrap mode.
 
 use glam::Vec3;
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::SystemTime;
 
 /// How texture coordinates outside [0, 1] are folded back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -111,6 +114,38 @@ impl Texture {
             height: h,
             texels,
         })
+    }
+
+    /// [`Texture::load`] through a process-wide cache keyed by path, encoding, modification
+    /// time and size: validating a graph on every edit (the editor does) decodes each image
+    /// once, and a repainted file is picked up.
+    pub fn load_cached(path: &Path, srgb: bool) -> Result<Arc<Texture>, String> {
+        type Key = (PathBuf, bool);
+        type Entry = (Option<SystemTime>, u64, Arc<Texture>);
+        static CACHE: OnceLock<Mutex<HashMap<Key, Entry>>> = OnceLock::new();
+        let stamp = std::fs::metadata(path)
+            .map(|m| (m.modified().ok(), m.len()))
+            .ok();
+        let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+        let key = (path.to_path_buf(), srgb);
+        if let Some((modified, len)) = stamp {
+            let map = cache.lock().unwrap_or_else(|e| e.into_inner());
+            if let Some((m, l, tex)) = map.get(&key) {
+                if *m == modified && *l == len {
+                    return Ok(Arc::clone(tex));
+                }
+            }
+        }
+        let tex = Arc::new(Texture::load(path, srgb)?);
+        if let Some((modified, len)) = stamp {
+            let mut map = cache.lock().unwrap_or_else(|e| e.into_inner());
+            // A bounded cache: painted maps are few, but a long editor session may see many.
+            if map.len() >= 64 {
+                map.clear();
+            }
+            map.insert(key, (modified, len, Arc::clone(&tex)));
+        }
+        Ok(tex)
     }
 
     /// Bilinear lookup at (u, v): u left → right, v bottom → top, texel centers at

@@ -241,9 +241,9 @@ pub(crate) fn analyze<'d>(doc: &'d Document, base_dir: &Path) -> (Diagnostics, A
                 )),
                 Some(InputValue::Enum(file)) if !file.is_empty() => {
                     let srgb = !matches!(node.inputs.get("srgb"), Some(InputValue::Bool(false)));
-                    match Texture::load(&base_dir.join(file), srgb) {
+                    match Texture::load_cached(&base_dir.join(file), srgb) {
                         Ok(tex) => {
-                            textures.insert(i, Arc::new(tex));
+                            textures.insert(i, tex);
                         }
                         Err(msg) => diags.push(Diagnostic::at(
                             &node.id,
