@@ -112,6 +112,9 @@ impl Diagnostics {
                 d.column = Some(column);
             }
         }
+        // File order reads best; problems of the whole document (no line) come last.
+        self.0
+            .sort_by_key(|d| (d.line.is_none(), d.line.unwrap_or(0), d.column.unwrap_or(0)));
         self
     }
 }

@@ -304,7 +304,7 @@ fn resolve_link(
                 output: o,
             })),
             None => Err(format!(
-                "node '{from}' ({}) has no output '{port}'{}; its outputs: {}",
+                "node '{from}' ({}) has no output '{port}'{} (its outputs: {})",
                 t.name,
                 suggestion(port, names()),
                 quoted_list(&names().collect::<Vec<_>>())
