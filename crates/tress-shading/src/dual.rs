@@ -697,8 +697,8 @@ impl DualAfc {
     }
 
     /// The global terms for `n` hairs in front of the light ω_i and P of that light in one
-    /// call: the same as [`DualAfc::forward_from_hair_count`] at ω_i's inclination followed by
-    /// [`DualAfc::eval`], bit for bit, with the table lookup shared (cheaper per light).
+    /// call: the same as [`DualAfc::forward_from_hair_count`] at `PairAngles::of(wo, wi).theta_i`
+    /// followed by [`DualAfc::eval`], bit for bit, with the table lookup shared (cheaper).
     #[inline]
     pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, strand: u32, n: f32) -> DualSample {
         let a = PairAngles::of(wo, wi);
@@ -1256,10 +1256,10 @@ impl PhysicalDual {
         accumulate(thetas, self.d_f, |th| self.attenuations(th))
     }
 
-    /// [`PhysicalDual::forward_from_hair_count`] at ω_i's inclination, then
+    /// [`PhysicalDual::forward_from_hair_count`] at `PairAngles::of(wo, wi).theta_i`, then
     /// [`PhysicalDual::eval`].
     pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, h: f32, n: f32) -> PhysicalDualSample {
-        let fs = self.forward_from_hair_count(crate::frame::DirAngles::of(wi).theta, n);
+        let fs = self.forward_from_hair_count(PairAngles::of(wo, wi).theta_i, n);
         self.eval(wo, wi, h, &fs)
     }
 

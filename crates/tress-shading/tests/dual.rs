@@ -10,7 +10,7 @@ use tress_shading::dual::{
     TableCache,
 };
 use tress_shading::energy::Normalization;
-use tress_shading::frame::DirAngles;
+use tress_shading::frame::{DirAngles, PairAngles};
 use tress_shading::hash::unit_random;
 
 fn dir(theta: f32, phi: f32) -> Vec3 {
@@ -579,8 +579,10 @@ fn eval_hair_count_equals_forward_then_eval() {
     let m = auburn();
     let d = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache);
     for (k, (wo, wi)) in random_pairs(500, 21).into_iter().enumerate() {
+        // The inclination exactly as the pair's angles compute it.
+        let th = PairAngles::of(wo, wi).theta_i;
         for n in [0.0f32, 0.25, 1.0, 2.0, 3.7, 12.0] {
-            let fs = d.forward_from_hair_count(DirAngles::of(wi).theta, n);
+            let fs = d.forward_from_hair_count(th, n);
             assert_eq!(
                 d.eval_hair_count(wo, wi, k as u32, n),
                 d.eval(wo, wi, k as u32, &fs),

@@ -6,7 +6,7 @@ use std::f32::consts::PI;
 use tress_shading::afc::{AfcParams, PreparedAfc};
 use tress_shading::dual::{AfcMaterial, DualAfc, ForwardScatter, MultipleParams, TableCache};
 use tress_shading::energy::Normalization;
-use tress_shading::frame::DirAngles;
+use tress_shading::frame::PairAngles;
 use tress_shading::hash::unit_random;
 use tress_shading::material::{Material, ShadeSample, Shader};
 use tress_shading::physical::{PhysicalHair, PhysicalParams};
@@ -46,7 +46,7 @@ fn afc_shader_matches_the_functions_it_wraps() {
     assert_eq!(dual_shader.dual_terms(0.3), Some(dual.terms(0.3)));
     for (k, (wo, wi, h)) in pairs(500).into_iter().enumerate() {
         let strand = k as u32;
-        let th = DirAngles::of(wi).theta;
+        let th = PairAngles::of(wo, wi).theta_i;
         // Without multiple scattering the global terms are ignored.
         let fs = dual_shader.forward_from_hair_count(th, 2.5);
         assert_eq!(
@@ -107,7 +107,7 @@ fn physical_shader_maps_the_lobes() {
             (s.glint, s.back, s.forward),
             (Vec3::ZERO, Vec3::ZERO, Vec3::ZERO)
         );
-        let th = DirAngles::of(wi).theta;
+        let th = PairAngles::of(wo, wi).theta_i;
         let s = multiple.eval(
             wo,
             wi,
