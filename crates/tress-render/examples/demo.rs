@@ -11,6 +11,11 @@ fn groom(strands: usize, segs: usize, seed: u64) -> (StrandSet, Ellipsoid) {
         strands,
         points_per_strand: segs + 1,
         seed,
+        style: match std::env::var("STYLE").as_deref() {
+            Ok("wavy") => tress_hair::Style::Wavy,
+            Ok("curly") => tress_hair::Style::Curly,
+            _ => tress_hair::Style::Straight,
+        },
         ..Default::default()
     });
     (g.strands, g.head.expect("head groom"))

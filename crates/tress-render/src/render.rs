@@ -16,8 +16,6 @@ use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
 use crate::{Aovs, RenderError, RenderSettings};
 
-/// Tile edge in pixels.
-const TILE: usize = 32;
 /// Segment id marking the head occluder's fragment.
 const HEAD: u32 = u32::MAX;
 /// Fragments below this coverage are dropped.
@@ -333,8 +331,10 @@ pub(crate) fn render_view(
         })
         .collect();
 
-    let tiles_x = w.div_ceil(TILE);
-    let tiles_y = h.div_ceil(TILE);
+    // Tile edge in pixels: smaller tiles duplicate more segments across bins.
+    let tile: usize = 32;
+    let tiles_x = w.div_ceil(tile);
+    let tiles_y = h.div_ceil(tile);
     let ntiles = tiles_x * tiles_y;
     // Bin segments to tiles: per chunk lists, then concatenated in chunk order.
     let chunk = 16384;
@@ -351,10 +351,10 @@ pub(crate) fn render_view(
                 if hi.x < 0.0 || hi.y < 0.0 || lo.x >= w as f32 || lo.y >= h as f32 {
                     continue;
                 }
-                let tx0 = (lo.x.max(0.0) as usize) / TILE;
-                let ty0 = (lo.y.max(0.0) as usize) / TILE;
-                let tx1 = ((hi.x.min(w as f32 - 1.0)) as usize) / TILE;
-                let ty1 = ((hi.y.min(h as f32 - 1.0)) as usize) / TILE;
+                let tx0 = (lo.x.max(0.0) as usize) / tile;
+                let ty0 = (lo.y.max(0.0) as usize) / tile;
+                let tx1 = ((hi.x.min(w as f32 - 1.0)) as usize) / tile;
+                let ty1 = ((hi.y.min(h as f32 - 1.0)) as usize) / tile;
                 for ty in ty0..=ty1 {
                     for tx in tx0..=tx1 {
                         out.push(((ty * tiles_x + tx) as u32, s as u32));
@@ -398,10 +398,10 @@ pub(crate) fn render_view(
                 return None;
             }
             let (tx, ty) = (t % tiles_x, t / tiles_x);
-            let x0 = tx * TILE;
-            let y0 = ty * TILE;
-            let tw = TILE.min(w - x0);
-            let th = TILE.min(h - y0);
+            let x0 = tx * tile;
+            let y0 = ty * tile;
+            let tw = tile.min(w - x0);
+            let th = tile.min(h - y0);
             let bin = &binned[counts[t] as usize..counts[t + 1] as usize];
             let out = render_tile(p, &view, &segs, bin, (x0, y0, tw, th), &pattern, q, seed);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -419,12 +419,12 @@ pub(crate) fn render_view(
     }
 
     let mut aovs = Aovs::new(width, height, p.scene.background);
-    for (t, tile) in tiles.into_iter().enumerate() {
-        let tile = tile.ok_or(RenderError::Cancelled)?;
+    for (t, out) in tiles.into_iter().enumerate() {
+        let out = out.ok_or(RenderError::Cancelled)?;
         let (tx, ty) = (t % tiles_x, t / tiles_x);
-        let (x0, y0) = (tx * TILE, ty * TILE);
-        let tw = TILE.min(w - x0);
-        for (i, px) in tile.pixels.iter().enumerate() {
+        let (x0, y0) = (tx * tile, ty * tile);
+        let tw = tile.min(w - x0);
+        for (i, px) in out.pixels.iter().enumerate() {
             let (x, y) = (x0 + i % tw, y0 + i / tw);
             aovs.set(y * w + x, px);
         }
@@ -533,8 +533,9 @@ fn render_tile(
         let inv_l2 = 1.0 / l2;
         let inv_l = inv_l2.sqrt();
         let reach = g.wa.max(g.wb) + 0.5;
-        let lo = g.a.min(g.b) - Vec2::splat(reach + 0.5);
-        let hi = g.a.max(g.b) + Vec2::splat(reach + 0.5);
+        // Pixel p covers [p, p + 1): only pixels within `reach` of the segment's box count.
+        let lo = g.a.min(g.b) - Vec2::splat(reach);
+        let hi = g.a.max(g.b) + Vec2::splat(reach);
         let ry0 = (ffloor(lo.y - fy0).max(0.0)) as usize;
         let ry1 = (ffloor(hi.y - fy0).min(th as f32 - 1.0)).max(-1.0) as isize;
         for py in ry0 as isize..=ry1 {
@@ -549,7 +550,7 @@ fn render_tile(
                 xa = x_0.min(x_1);
                 xb = x_0.max(x_1);
             }
-            let rx0 = (ffloor(xa - reach - 1.0 - fx0).max(0.0)) as usize;
+            let rx0 = (ffloor(xa - reach - fx0).max(0.0)) as usize;
             let rx1 = ffloor(xb + reach - fx0).min(tw as f32 - 1.0);
             if rx1 < 0.0 {
                 continue;

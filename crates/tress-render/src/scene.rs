@@ -52,8 +52,8 @@ impl Camera {
         let center = 0.5 * (lo + hi);
         let radius = (0.5 * (hi - lo).length()).max(1e-3);
         let half = (0.5 * DEFAULT_FOV_Y_DEG).to_radians();
-        // The bounding sphere overestimates a groom; 0.95 frames the hair snugly.
-        let dist = 0.95 * radius / half.sin();
+        // The bounding sphere overestimates a groom; 1.05 frames the hair snugly.
+        let dist = 1.05 * radius / half.sin();
         Camera {
             eye: center + Vec3::new(0.0, 0.0, dist),
             target: center,
