@@ -823,10 +823,23 @@ impl CompiledMaterial {
         self.is_constant().then_some(&self.template)
     }
 
-    /// The material with every varying input at its value for `ctx = default` replaced by
-    /// nothing: the constant-folded template (varying fields hold their node defaults).
+    /// The constant-folded template every point starts from (varying fields hold the
+    /// defaults of their inputs until a point's program writes them).
     pub fn template(&self) -> &Material {
         &self.template
+    }
+
+    /// How the material as a whole varies: `Constant`, `PerStrand` (a renderer may prepare
+    /// one shader per strand) or `PerPoint`.
+    pub fn variation(&self) -> Variation {
+        let v = self.inputs.iter().map(|i| i.variation);
+        if v.clone().any(|x| x == Variation::PerPoint) {
+            Variation::PerPoint
+        } else if v.clone().any(|x| x == Variation::PerStrand) {
+            Variation::PerStrand
+        } else {
+            Variation::Constant
+        }
     }
 
     /// The material's inputs with their variation and source (what `summary` prints).

@@ -150,6 +150,7 @@ fn summary_lists_constant_and_varying_inputs() {
     assert_eq!(find("glints.angle_min").variation, Variation::PerStrand);
     assert_eq!(find("glints.intensity").variation, Variation::PerStrand);
     assert_eq!(find("r.color").variation, Variation::Constant);
+    assert_eq!(c.variation(), Variation::PerPoint);
     assert!(
         s.contains("tt.color") && s.contains("varies per point (from node 'tt', input 'color')"),
         "{s}"
@@ -162,6 +163,7 @@ fn summary_lists_constant_and_varying_inputs() {
 
     let blonde = compile_file(&root().join("graphs/blonde.json")).unwrap();
     assert!(blonde.is_constant());
+    assert_eq!(blonde.variation(), Variation::Constant);
     assert!(blonde.constant_material().is_some());
     let s = blonde.summary();
     assert!(

@@ -317,3 +317,13 @@ fn noise_is_deterministic_and_varies_along_the_strand() {
         - vals.iter().cloned().fold(f32::MAX, f32::min);
     assert!(spread > 0.05, "{spread}");
 }
+
+#[test]
+fn per_strand_maps_make_a_per_strand_material() {
+    let c = compiled(&graph(&[
+        r#"{"id": "rnd", "type": "strand_random", "inputs": {"seed": 2}}"#,
+        r#"{"id": "tt", "type": "tt_lobe", "inputs": {"intensity": {"from": "rnd", "output": "value"}}}"#,
+        OUT_TT,
+    ]));
+    assert_eq!(c.variation(), tress_graph::Variation::PerStrand);
+}
