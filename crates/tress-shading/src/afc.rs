@@ -500,13 +500,23 @@ impl PreparedAfc {
     /// P and its parts from precomputed pair angles and a glint angle (radians).
     #[inline]
     pub fn eval_angles(&self, a: &PairAngles, glint_angle: f32) -> AfcSample {
-        let cos_d = a.theta_d.cos();
-        // P = f'_s cos θ_i, f'_s = Σ f'_X / cos² θ_d; cos θ_d ≥ cos(π/2)=0 only at the poles.
-        let k = a.theta_i.cos() / (cos_d * cos_d).max(1e-12);
-        let [n_r, n_tt, n_g] = self.azimuthal(a.abs_phi, glint_angle);
-        let m_r = self.m_r.eval(a.theta_h);
-        let m_tt = self.m_tt.eval(a.theta_h);
-        let m_trt = self.m_trt.eval(a.theta_h);
+        use std::f32::consts::PI;
+        let d = |x: f32, shape: &LongShape| {
+            let t = x - shape.shift;
+            t * t * shape.neg_inv_two_var
+        };
+        let d_tt = PI - a.abs_phi;
+        let d_g = glint_angle - a.abs_phi;
+        // The five Gaussians in one batch of exponentials (vectorized, no libm calls).
+        let [m_r, m_tt, m_trt, n_tt, n_g] = crate::lanes::exp([
+            d(a.theta_h, &self.m_r),
+            d(a.theta_h, &self.m_tt),
+            d(a.theta_h, &self.m_trt),
+            d_tt * d_tt * self.tt_neg_inv_two_var,
+            d_g * d_g * self.glint_neg_inv_two_var,
+        ]);
+        let k = a.projection;
+        let n_r = a.cos_half_phi;
         AfcSample {
             r: self.w_r * (m_r * n_r * k),
             tt: self.w_tt * (m_tt * n_tt * k),

@@ -35,7 +35,8 @@ pub fn wrap_pi(mut a: f32) -> f32 {
     a
 }
 
-/// The half angles and relative azimuth of a pair of directions (radians).
+/// The half angles and relative azimuth of a pair of directions (radians), with the two
+/// derived factors every lobe shares.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairAngles {
     /// Inclination of ω_i (toward the light).
@@ -48,26 +49,99 @@ pub struct PairAngles {
     pub theta_d: f32,
     /// |φ_o − φ_i| wrapped to [0, π].
     pub abs_phi: f32,
+    /// cos θ_i / cos² θ_d: turns a sum of f'_X into projected scattering P.
+    pub projection: f32,
+    /// cos(|φ|/2), the azimuthal function of R and TRT.
+    pub cos_half_phi: f32,
 }
 
+/// Floor of cos² θ_d: it vanishes only for opposite poles, where P is 0 anyway.
+const MIN_COS2_THETA_D: f32 = 1e-12;
+
 impl PairAngles {
-    /// Angles of the pair (ω_o toward the viewer, ω_i toward the light).
+    /// Angles of the pair (ω_o toward the viewer, ω_i toward the light); `w.x` is clamped to
+    /// [−1, 1]. Only two asin and one atan2 are evaluated: the cosines come from identities.
     #[inline]
     pub fn of(wo: Vec3, wi: Vec3) -> Self {
-        let o = DirAngles::of(wo);
-        let i = DirAngles::of(wi);
-        Self::from_angles(i, o)
+        let si = wi.x.clamp(-1.0, 1.0);
+        let so = wo.x.clamp(-1.0, 1.0);
+        // (1 − s)(1 + s) keeps its precision near the poles, where 1 − s² would cancel.
+        let ci = ((1.0 - si) * (1.0 + si)).max(0.0).sqrt();
+        let co = ((1.0 - so) * (1.0 + so)).max(0.0).sqrt();
+        let theta_i = crate::lanes::asin(si);
+        let theta_o = crate::lanes::asin(so);
+        // cos² θ_d = (1 + cos(θ_o − θ_i)) / 2.
+        let cos2_d = 0.5 * (1.0 + co * ci + so * si);
+        // |φ| from the normal-plane projections: atan2(|cross|, dot), no normalization needed.
+        let dot = wo.y * wi.y + wo.z * wi.z;
+        let cross = wi.y * wo.z - wi.z * wo.y;
+        let abs_phi = crate::lanes::atan2(cross.abs(), dot);
+        // cos(|φ|/2) = |â + b̂| / 2 for the unit normal-plane projections â, b̂: linear in
+        // cos(φ/2), so it keeps its precision near φ = π where (1 + cos φ)/2 would cancel.
+        let la = (wo.y * wo.y + wo.z * wo.z).sqrt();
+        let lb = (wi.y * wi.y + wi.z * wi.z).sqrt();
+        let cos_half_phi = if la * lb > 0.0 {
+            let (uy, uz) = (wo.y * lb + wi.y * la, wo.z * lb + wi.z * la);
+            ((uy * uy + uz * uz).sqrt() / (2.0 * la * lb)).min(1.0)
+        } else {
+            1.0
+        };
+        PairAngles {
+            theta_i,
+            theta_o,
+            theta_h: 0.5 * (theta_i + theta_o),
+            theta_d: 0.5 * (theta_o - theta_i),
+            abs_phi,
+            projection: ci / cos2_d.max(MIN_COS2_THETA_D),
+            cos_half_phi,
+        }
     }
 
     /// Angles of the pair from already computed per-direction angles.
     #[inline]
     pub fn from_angles(i: DirAngles, o: DirAngles) -> Self {
+        let theta_d = 0.5 * (o.theta - i.theta);
+        let abs_phi = wrap_pi(o.phi - i.phi).abs();
+        let cos_d = theta_d.cos();
         PairAngles {
             theta_i: i.theta,
             theta_o: o.theta,
             theta_h: 0.5 * (i.theta + o.theta),
-            theta_d: 0.5 * (o.theta - i.theta),
-            abs_phi: wrap_pi(o.phi - i.phi).abs(),
+            theta_d,
+            abs_phi,
+            projection: i.theta.cos() / (cos_d * cos_d).max(MIN_COS2_THETA_D),
+            cos_half_phi: (0.5 * abs_phi).cos(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_pair_angles_agree_with_the_definitions() {
+        let mut s = 7u32;
+        let mut next = || {
+            s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+            (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
+        };
+        for _ in 0..10_000 {
+            let wo = Vec3::new(next(), next(), next()).normalize();
+            let wi = Vec3::new(next(), next(), next()).normalize();
+            let fast = PairAngles::of(wo, wi);
+            let slow = PairAngles::from_angles(DirAngles::of(wi), DirAngles::of(wo));
+            for (a, b) in [
+                (fast.theta_h, slow.theta_h),
+                (fast.theta_d, slow.theta_d),
+                (fast.abs_phi, slow.abs_phi),
+                (fast.cos_half_phi, slow.cos_half_phi),
+            ] {
+                assert!((a - b).abs() < 2e-6, "{fast:?} vs {slow:?}");
+            }
+            // Near the poles cos(asin x) itself is only good to ~1e-7 absolute.
+            let err = (fast.projection - slow.projection).abs();
+            assert!(err < 1e-5 * slow.projection + 2e-7, "{fast:?} vs {slow:?}");
         }
     }
 }

@@ -17,6 +17,7 @@ pub mod dual;
 pub mod energy;
 pub mod frame;
 pub mod hash;
+mod lanes;
 pub mod material;
 pub mod physical;
 

@@ -26,8 +26,7 @@
 //! - P is computed without pbrt's division by |ω_i.z|, so ω_i.z = 0 gives the continuous value;
 //! - h is clamped to [−1, 1] and η to at least [`ETA_MIN`].
 
-mod lanes;
-
+use crate::lanes;
 use crate::{check_finite, ParamError, Rgb};
 use glam::{Vec3, Vec3A};
 use serde::de::{self, MapAccess, Visitor};
