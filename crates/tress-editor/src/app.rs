@@ -876,6 +876,11 @@ impl EditorApp {
                     self.state.delete_nodes(&sel);
                     ui.close();
                 }
+                ui.separator();
+                if ui.button("Tidy layout").clicked() {
+                    self.state.tidy();
+                    ui.close();
+                }
             });
             ui.separator();
             let mut name = self.state.doc.name.clone();

@@ -5,13 +5,16 @@ use std::process::ExitCode;
 
 use tress_editor::{AppOptions, EditorApp, EditorState};
 
-const USAGE: &str = "usage: tress-editor [GRAPH.json]
-       tress-editor --screenshot OUT.png [--size WxH] GRAPH.json";
+const USAGE: &str = "usage: tress-editor [--tidy] [GRAPH.json]
+       tress-editor --screenshot OUT.png [--size WxH] [--tidy] GRAPH.json
+  --tidy   lay the nodes out again after opening (an undoable edit)";
 
+#[derive(Debug)]
 struct Args {
     graph: Option<PathBuf>,
     screenshot: Option<PathBuf>,
     size: [f32; 2],
+    tidy: bool,
 }
 
 fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, String> {
@@ -19,6 +22,7 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, String> {
         graph: None,
         screenshot: None,
         size: [1280.0, 800.0],
+        tidy: false,
     };
     while let Some(arg) = it.next() {
         match arg.as_str() {
@@ -27,6 +31,7 @@ fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, String> {
                 let v = it.next().ok_or("--screenshot needs an output PNG path")?;
                 a.screenshot = Some(PathBuf::from(v));
             }
+            "--tidy" => a.tidy = true,
             "--size" => {
                 let v = it.next().ok_or("--size needs WxH, e.g. 1280x800")?;
                 a.size = parse_size(&v)?;
@@ -91,6 +96,10 @@ fn main() -> ExitCode {
         }
         None => EditorApp::new(EditorState::new_document(), opts),
     };
+    let mut app = app;
+    if args.tidy {
+        app.state.tidy();
+    }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size(args.size)

@@ -489,6 +489,32 @@ impl EditorState {
         self.edit("rename", Some("rename"), false, |doc| doc.name = name.to_string());
     }
 
+    /// Lays every node out again by link depth (outputs on the right, their inputs in
+    /// columns to the left, stacked by their height on the canvas). One undo step.
+    pub fn tidy(&mut self) {
+        let depth = link_depths(&self.doc);
+        let max_depth = depth.values().copied().max().unwrap_or(0);
+        let mut next_y: BTreeMap<usize, f32> = BTreeMap::new();
+        let mut placed = Vec::new();
+        for n in &self.doc.nodes {
+            let d = depth.get(&n.id).copied().unwrap_or(0);
+            let rows = registry::find(&n.kind).map_or(n.inputs.len(), |t| t.inputs.len().max(t.outputs.len()));
+            let h = 46.0 + 23.0 * rows as f32;
+            let y = next_y.entry(d).or_insert(0.0);
+            placed.push((n.id.clone(), [40.0 + 390.0 * (max_depth - d) as f32, *y]));
+            *y += h + 24.0;
+        }
+        // Center each column on the tallest one so wires run short.
+        let tallest = next_y.values().copied().fold(0.0, f32::max);
+        self.edit("tidy layout", None, false, |doc| {
+            for (id, p) in placed {
+                let d = depth.get(&id).copied().unwrap_or(0);
+                let off = (tallest - next_y.get(&d).copied().unwrap_or(0.0)) / 2.0;
+                set_position(doc, &id, [p[0], p[1] + off]);
+            }
+        });
+    }
+
     /// Gives every node without a stored position one, laid out by link depth (outputs on
     /// the right), so a file written by hand opens tidy.
     fn ensure_positions(&mut self) {

@@ -173,7 +173,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
             }
             match def {
                 Some(d) if !widgets::is_linked(self.state, &id, &name) && d.ty.accepts_literal() => {
-                    ui.spacing_mut().slider_width = 90.0;
+                    ui.spacing_mut().slider_width = 80.0;
                     widgets::input_widget(ui, self.state, &id, d, false);
                 }
                 Some(_) if widgets::is_linked(self.state, &id, &name) => {}
@@ -221,7 +221,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
     ) {
         let id = &snarl[node].id;
         if let Some(tex) = self.swatches.get(id) {
-            ui.add(egui::Image::new(tex).fit_to_exact_size(egui::vec2(96.0, 96.0)))
+            ui.add(egui::Image::new(tex).fit_to_exact_size(egui::vec2(80.0, 80.0)))
                 .on_hover_text("azimuthal plot of this lobe (N′ over φ)");
         }
     }

@@ -261,7 +261,7 @@ fn a_bad_file_gives_a_located_error_and_is_not_touched() {
     let before = std::fs::read(&p).unwrap();
     let e = EditorState::open(&p).unwrap_err();
     assert!(e.contains("broken.json"), "{e}");
-    assert!(e.contains("line"), "a located message: {e}");
+    assert!(e.contains("broken.json:5:63"), "a located message (line 5, column 63): {e}");
     assert_eq!(std::fs::read(&p).unwrap(), before);
 }
 
