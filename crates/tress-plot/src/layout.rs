@@ -795,8 +795,9 @@ fn longitudinal(
 /// The physical lobes' longitudinal profiles: each lobe's P integrated over φ (h-averaged)
 /// against θ_h at fixed θ_i, one evaluation per (θ_h, φ) for all lobes at once.
 fn physical_profiles(src: &Source, ti: f32, half: f32) -> Vec<(f32, [f32; 4])> {
-    let step = 0.5f32;
-    let n_phi = 48;
+    // Physical lobes are at least a few degrees wide: 0.75° steps and 32 azimuths suffice.
+    let step = 0.75f32;
+    let n_phi = 32;
     let n = (2.0 * half / step).round() as i32;
     let mut out = Vec::new();
     for k in 0..=n {

@@ -270,6 +270,12 @@ pub fn plot(
     render::render(&l)
 }
 
+/// Rasterizes an already computed [`layout`] (lets a caller keep the geometry for hit tests
+/// without computing the plot twice).
+pub fn render_layout(layout: &Layout) -> Result<tiny_skia::Pixmap, PlotError> {
+    render::render(layout)
+}
+
 /// Draws the plot and encodes it as PNG bytes (deterministic: same inputs, same bytes).
 pub fn plot_png(
     material: &Material,

@@ -600,3 +600,86 @@ fn command_line_names_and_sizes_parse() {
     }
     assert_eq!(PlotKind::from_name("polar"), None);
 }
+
+/// Materials at the edges of the legal range: all must plot without panics or NaN geometry.
+fn odd_materials() -> Vec<Material> {
+    let mut zero = AfcParams::default();
+    zero.r.intensity = 0.0;
+    zero.tt.intensity = 0.0;
+    zero.trt.intensity = 0.0;
+    let mut sharp = colored();
+    sharp.r.width = 0.0;
+    sharp.tt.width = 0.0;
+    sharp.tt.azimuthal_width = 0.0;
+    sharp.glints.azimuthal_width = 0.0;
+    let mut wild = colored();
+    wild.r.color = Vec3::new(7.0, 0.0, 3.0);
+    wild.trt.intensity = 50.0;
+    wild.r.shift = 80.0;
+    wild.trt.width = 60.0;
+    wild.glints.angle_min = 60.0;
+    wild.glints.angle_max = 20.0;
+    let mut black = colored();
+    black.tt.color = Vec3::ZERO;
+    vec![afc(zero), afc(sharp), afc(wild), afc(black), physical()]
+}
+
+#[test]
+fn every_kind_and_lobe_renders_or_refuses_cleanly() {
+    let kinds = [
+        PlotKind::Azimuthal,
+        PlotKind::Longitudinal,
+        PlotKind::Heatmap,
+        PlotKind::Dual,
+    ];
+    let lobes = [
+        LobeSel::R,
+        LobeSel::Tt,
+        LobeSel::Trt,
+        LobeSel::Glint,
+        LobeSel::All,
+    ];
+    let mats = odd_materials();
+    let ph = physical();
+    for m in &mats {
+        for cmp in [None, Some(&ph)] {
+            for kind in kinds {
+                for lobe in lobes {
+                    // Compare mode: the lobe-independent combinations only (the physical
+                    // tables are costly; the lobes were exercised alone).
+                    if cmp.is_some() && (lobe != LobeSel::All || kind == PlotKind::Dual) {
+                        continue;
+                    }
+                    let mut o = opts(kind, 96, 80);
+                    o.lobe = lobe;
+                    o.theta_i_deg = 60.0;
+                    o.show_sum = true;
+                    match layout(m, cmp, &o) {
+                        Ok(l) => {
+                            for p in &l.panels {
+                                for c in &p.curves {
+                                    assert!(
+                                        c.points
+                                            .iter()
+                                            .all(|q| q[0].is_finite() && q[1].is_finite()),
+                                        "{kind:?} {lobe:?}: non-finite point in {}",
+                                        c.label
+                                    );
+                                }
+                                if let Axes::Polar { r_max, .. } = p.axes {
+                                    assert!(r_max.is_finite() && r_max > 0.0);
+                                }
+                            }
+                            let pm = tress_plot::render_layout(&l).unwrap();
+                            assert_eq!((pm.width(), pm.height()), (96, 80));
+                        }
+                        Err(e) => {
+                            let legit = matches!(e, PlotError::Lobe { .. });
+                            assert!(legit, "{kind:?} {lobe:?}: unexpected {e}");
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
