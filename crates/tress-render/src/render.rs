@@ -726,14 +726,16 @@ fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
 }
 
 /// Inserts a fragment into a pixel's depth-sorted list of K, merging the overflow (always the
-/// farthest) into the remainder: its transmittance product and its most covering fragment.
+/// farthest) into the remainder: its transmittance product and its nearest fragment, which
+/// stands for it in shading (the front of the remainder is what shows through; a "most
+/// covering" choice lets one lit hair far behind light the whole remainder: sparkle).
 #[inline]
 fn insert(slots: &mut [Frag], count: &mut u8, rem_trans: &mut f32, rem_rep: &mut Frag, f: Frag) {
     let k = slots.len();
     let n = *count as usize;
     let merge = |g: Frag, rem_trans: &mut f32, rem_rep: &mut Frag| {
         *rem_trans *= 1.0 - g.cov;
-        if rem_rep.seg == HEAD - 1 || g.cov > rem_rep.cov {
+        if rem_rep.seg == HEAD - 1 || g.depth < rem_rep.depth {
             *rem_rep = g;
         }
     };
