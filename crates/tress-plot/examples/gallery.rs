@@ -121,7 +121,9 @@ fn main() {
          Curves take the material's lobe colors; a lobe whose color is neutral or too close to\n\
          an earlier lobe's is drawn in its key hue (R red-orange, TT green, TRT blue, glints\n\
          yellow). Radii and heat-map values are the luminance of the projected scattering P.\n\
-         Dashed curves belong to the compare material.\n\n",
+         Dashed curves belong to the compare material. For the physical model the longitudinal\n\
+         plot shows each lobe's P integrated over φ (averaged over h) against θh at θi = 0,\n\
+         scaled to unit height; its α and β are that profile's mean and standard deviation.\n\n",
     );
     let emit = |file: String, png: Result<Vec<u8>, tress_plot::PlotError>, what: &str| match png
         .map_err(|e| e.to_string())
