@@ -328,7 +328,11 @@ impl LobeTables {
     pub fn longitudinal_at(&self, theta: f32) -> [f32; 3] {
         let (i, t) = table_lookup(theta);
         let (a, b) = (self.longitudinal[i], self.longitudinal[i + 1]);
-        [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * t)
+        [
+            a[0] + (b[0] - a[0]) * t,
+            a[1] + (b[1] - a[1]) * t,
+            a[2] + (b[2] - a[2]) * t,
+        ]
     }
 }
 
@@ -577,12 +581,16 @@ impl Adjust {
 pub struct DualAfc {
     single: PreparedAfc,
     tables: Arc<LobeTables>,
-    /// Weights C_X·I_X of the multiple-scattering set: R, TT, TRT, glint.
-    w: [Rgb; 4],
     /// Longitudinal shifts (radians) of R, TT, TRT of the multiple-scattering set.
     shift: [f32; 3],
     /// Longitudinal variances (radians²) of R, TT, TRT.
     var: [f32; 3],
+    /// Per longitudinal shape (R, TT, TRT with its glint), the factors that turn `L_X(θ)` into
+    /// the backward and forward integrals and their shift and variance moments:
+    /// `[back, forward, back·α, forward·α, back·β², forward·β²]`.
+    coef: [[Vec3A; 3]; 6],
+    /// `Σ w_X N_X^G` per longitudinal shape, for the forward-scattering term.
+    scatter_w: [Rgb; 3],
     adjust: Adjust,
     d_f: f32,
     d_b: f32,
@@ -617,11 +625,37 @@ impl DualAfc {
         let tables = cache.get(set);
         let m = PreparedAfc::new(set);
         let sh = &tables.shapes;
+        let shift = sh.shift.map(|v| v as f32);
+        let var = sh.width.map(|v| (v * v) as f32);
+        let az = &tables.azimuthal;
+        let n_g = &tables.n_g;
+        // Colors enter linearly: fold the weights into the per-shape azimuthal integrals once.
+        let per_shape = |side: usize| {
+            [
+                Vec3A::from(m.w_r * az.r[side]),
+                Vec3A::from(m.w_tt * az.tt[side]),
+                Vec3A::from(m.w_trt * az.r[side] + m.w_glint * az.glint[side]),
+            ]
+        };
+        let (b, f) = (per_shape(0), per_shape(1));
+        let times = |c: [Vec3A; 3], v: [f32; 3]| [c[0] * v[0], c[1] * v[1], c[2] * v[2]];
         DualAfc {
             single: PreparedAfc::new(single),
-            w: [m.w_r, m.w_tt, m.w_trt, m.w_glint],
-            shift: sh.shift.map(|v| v as f32),
-            var: sh.width.map(|v| (v * v) as f32),
+            shift,
+            var,
+            coef: [
+                b,
+                f,
+                times(b, shift),
+                times(f, shift),
+                times(b, var),
+                times(f, var),
+            ],
+            scatter_w: [
+                m.w_r * n_g[0],
+                m.w_tt * n_g[1],
+                m.w_trt * n_g[0] + m.w_glint * n_g[2],
+            ],
             tables,
             adjust: Adjust::of(multiple),
             d_f: multiple.d_f,
@@ -644,17 +678,10 @@ impl DualAfc {
     /// the A_b / Δ_b / σ_b formulas.
     #[inline]
     fn attenuations(&self, theta_i: f32) -> DualTerms {
-        let t = &self.tables;
-        let l = t.longitudinal_at(theta_i);
-        let az = &t.azimuthal;
-        // Per-lobe integrals [back, forward]: R, TT, TRT, glint.
-        let lobe_l = [l[0], l[1], l[2], l[2]];
-        let lobe_az = [az.r, az.tt, az.r, az.glint];
-        let back = [0, 1, 2, 3].map(|k| self.w[k] * (lobe_l[k] * lobe_az[k][0]));
-        let fwd = [0, 1, 2, 3].map(|k| self.w[k] * (lobe_l[k] * lobe_az[k][1]));
-        let shift = [self.shift[0], self.shift[1], self.shift[2], self.shift[2]];
-        let var = [self.var[0], self.var[1], self.var[2], self.var[2]];
-        combine_lobes(&back, &fwd, &shift, &var, self.normalization)
+        let [l0, l1, l2] = self.tables.longitudinal_at(theta_i);
+        let m = |c: &[Vec3A; 3]| c[0] * l0 + c[1] * l1 + c[2] * l2;
+        let [b, f, bs, fs, bv, fv] = &self.coef;
+        from_moments([m(b), m(f), m(bs), m(fs), m(bv), m(fv)], self.normalization)
     }
 
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
@@ -728,7 +755,6 @@ impl DualAfc {
         if g.has_direct || g.has_scatter {
             let att = att.unwrap_or_else(|| self.attenuations(a.theta_i));
             let t = with_back_terms(att, self.d_b);
-            let n_g = &self.tables.n_g;
             let (back, forward) = assemble(&a, &t, &g, adjust, self.d_f, self.d_b, |sf2| {
                 let th = a.theta_h;
                 let m = |lobe: usize| {
@@ -737,9 +763,7 @@ impl DualAfc {
                     })
                 };
                 // Σ_X w_X M_X^G N_X^G, the glint with TRT's longitudinal shape.
-                self.w[0] * m(0) * n_g[0]
-                    + self.w[1] * m(1) * n_g[1]
-                    + (self.w[2] * n_g[0] + self.w[3] * n_g[2]) * m(2)
+                self.scatter_w[0] * m(0) + self.scatter_w[1] * m(1) + self.scatter_w[2] * m(2)
             });
             out.back = back;
             out.forward = forward;
@@ -770,6 +794,14 @@ fn combine_lobes(
         vb += b * var[k];
         vf += f * var[k];
     }
+    from_moments([eb, ef, sb, sf, vb, vf], mode)
+}
+
+/// ā_f, ā_b (normalized), mean shifts and variances from the summed integrals
+/// `[back, forward, back·α, forward·α, back·β², forward·β²]`.
+#[inline]
+fn from_moments(m: [Vec3A; 6], mode: Normalization) -> DualTerms {
+    let [eb, ef, sb, sf, vb, vf] = m;
     let scale = normalization_scale((eb + ef).into(), mode);
     // A channel without energy has no mean: 0 (its lobes are 0 anyway).
     let inv = |e: Vec3A| {
