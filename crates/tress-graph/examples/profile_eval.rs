@@ -43,6 +43,7 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(100_000);
     let c = compile(&load_str(VARYING, "profile").unwrap(), Path::new(".")).unwrap();
+    eprint!("{}", c.summary());
     let ctxs = contexts();
     let mut acc = 0.0f32;
     for k in 0..n {

@@ -884,9 +884,10 @@ impl CompiledMaterial {
         } else {
             let _ = writeln!(
                 s,
-                "varying inputs ({}; per-point program of {} steps):",
+                "varying inputs ({}; per-point program of {} steps over {} registers):",
                 varying.len(),
-                self.program_len()
+                self.program_len(),
+                self.init.len()
             );
             for i in &varying {
                 let how = match i.variation {
