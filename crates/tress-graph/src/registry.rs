@@ -104,15 +104,16 @@ impl PortType {
         )
     }
 
-    /// Whether an output of type `from` may be wired into an input of this type (exact match,
-    /// or float → color / value promotion, or color → value). `Value` outputs are resolved to
-    /// float or color before this is asked; an unresolved `Value` output counts as a color.
+    /// Whether an output of type `from` may be wired into an input of this type: an exact
+    /// match, float → color / value promotion, or color → value. An unresolved `Value` output
+    /// (as the registry lists it) may feed float, color and value inputs: validation resolves
+    /// it and refuses a color reaching a float input, naming both ends.
     pub fn can_link_from(self, from: PortType) -> bool {
         match (from, self) {
             (a, b) if a == b && b.accepts_link() => true,
             (PortType::Float, PortType::Color | PortType::Value) => true,
             (PortType::Color, PortType::Value) => true,
-            (PortType::Value, PortType::Color) => true,
+            (PortType::Value, PortType::Color | PortType::Float) => true,
             _ => false,
         }
     }

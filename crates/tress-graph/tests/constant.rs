@@ -231,3 +231,24 @@ fn registry_has_every_pinned_node_and_input() {
         }
     }
 }
+
+#[test]
+fn port_compatibility_rules() {
+    use PortType::*;
+    assert!(Color.can_link_from(Float), "float → color promotion");
+    assert!(!Float.can_link_from(Color), "no color → float");
+    assert!(Value.can_link_from(Color) && Value.can_link_from(Float));
+    assert!(Float.can_link_from(Value), "resolved by validation");
+    let r = Lobe(registry::LobeKind::R);
+    assert!(r.can_link_from(r));
+    assert!(!r.can_link_from(Lobe(registry::LobeKind::Tt)));
+    assert!(!Bool.can_link_from(Bool), "booleans are literal only");
+    assert!(!Multiple.can_link_from(Coupling));
+    let seed = registry::find("glints").unwrap().input("seed").unwrap();
+    assert!(!seed.accepts_link(), "seeds are literal only");
+    assert!(registry::find("r_lobe")
+        .unwrap()
+        .input("shift")
+        .unwrap()
+        .is_degrees());
+}
