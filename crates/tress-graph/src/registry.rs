@@ -907,3 +907,89 @@ static NODE_TYPES: &[NodeType] = &[
         ],
     },
 ];
+
+fn fmt_num(v: f64) -> String {
+    if v == f64::INFINITY {
+        "∞".into()
+    } else if v == f64::NEG_INFINITY {
+        "−∞".into()
+    } else {
+        // Shortest f32 form: the defaults come from f32 constants.
+        format!("{}", v as f32)
+    }
+}
+
+fn fmt_default(d: DefaultValue) -> String {
+    match d {
+        DefaultValue::Float(v) => fmt_num(v),
+        DefaultValue::Color(c) => {
+            format!("[{}, {}, {}]", fmt_num(c[0]), fmt_num(c[1]), fmt_num(c[2]))
+        }
+        DefaultValue::Bool(b) => b.to_string(),
+        DefaultValue::Enum(e) => format!("\"{e}\""),
+        DefaultValue::None => "—".into(),
+    }
+}
+
+fn fmt_type(t: PortType) -> String {
+    match t {
+        PortType::Float => "float".into(),
+        PortType::Color => "color".into(),
+        PortType::Bool => "bool".into(),
+        PortType::Enum(v) => v.join(" \\| "),
+        PortType::Lobe(k) => format!("{} lobe link", k.label()),
+        PortType::Multiple => "dual_scattering link".into(),
+        PortType::Coupling => "coupling link".into(),
+        PortType::Material => "material".into(),
+        PortType::File => "file".into(),
+        PortType::Value => "float or color".into(),
+    }
+}
+
+/// The node vocabulary as a Markdown reference (for docs and `--help` style listings),
+/// generated from the table so it never drifts from the code.
+pub fn reference_markdown() -> String {
+    let mut s = String::from("# tress material nodes\n");
+    for cat in CATEGORIES {
+        s.push_str(&format!("\n## {cat}\n"));
+        for t in NODE_TYPES.iter().filter(|t| t.category == *cat) {
+            s.push_str(&format!("\n### `{}`\n\n{}\n\n", t.name, t.doc));
+            if !t.inputs.is_empty() {
+                s.push_str("| input | type | default | slider | allowed | unit | meaning |\n");
+                s.push_str("|---|---|---|---|---|---|---|\n");
+                for i in t.inputs {
+                    let numeric =
+                        matches!(i.ty, PortType::Float | PortType::Color | PortType::Value);
+                    let (slider, allowed) = if numeric {
+                        (
+                            format!("{} … {}", fmt_num(i.soft_range.0), fmt_num(i.soft_range.1)),
+                            format!("{} … {}", fmt_num(i.hard_range.0), fmt_num(i.hard_range.1)),
+                        )
+                    } else {
+                        ("".into(), "".into())
+                    };
+                    let unit = match (i.unit, i.integer) {
+                        (Unit::Degrees, _) => "degrees",
+                        (_, true) => "whole number",
+                        _ => "",
+                    };
+                    s.push_str(&format!(
+                        "| `{}` | {} | {} | {slider} | {allowed} | {unit} | {} |\n",
+                        i.name,
+                        fmt_type(i.ty),
+                        fmt_default(i.default),
+                        i.doc
+                    ));
+                }
+                s.push('\n');
+            }
+            let outs: Vec<String> = t
+                .outputs
+                .iter()
+                .map(|o| format!("`{}` ({}): {}", o.name, fmt_type(o.ty), o.doc))
+                .collect();
+            s.push_str(&format!("Outputs: {}.\n", outs.join("; ")));
+        }
+    }
+    s
+}

@@ -252,3 +252,29 @@ fn port_compatibility_rules() {
         .unwrap()
         .is_degrees());
 }
+
+#[test]
+fn the_markdown_reference_lists_every_node_and_input() {
+    let md = registry::reference_markdown();
+    for t in registry::node_types() {
+        assert!(md.contains(&format!("### `{}`", t.name)), "{}", t.name);
+        for i in t.inputs {
+            assert!(
+                md.contains(&format!("| `{}` |", i.name)),
+                "{}.{}",
+                t.name,
+                i.name
+            );
+        }
+    }
+    // Defaults print in their shortest form (the shading crate's f32 constants).
+    let r_intensity = format!(
+        "| `intensity` | float | {} |",
+        tress_shading::afc::DEFAULT_R_INTENSITY
+    );
+    assert!(md.contains(&r_intensity), "{md}");
+    assert!(
+        md.contains("| `width` | float | 7.5 | 0 … 30 | 0 … ∞ | degrees |"),
+        "{md}"
+    );
+}
