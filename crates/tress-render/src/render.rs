@@ -20,6 +20,8 @@ use crate::{Aovs, RenderError, RenderSettings};
 const HEAD: u32 = u32::MAX;
 /// Fragments below this coverage are dropped.
 const MIN_COVERAGE: f32 = 1.0 / 4096.0;
+/// Fragments weighing less than this in the pixel are not shaded (they still occlude).
+const MIN_WEIGHT: f32 = 1.0 / 512.0;
 /// Compositing stops once the remaining transmittance falls below this.
 const OPAQUE: f32 = 1e-4;
 /// Hair transmittance per hair crossed for materials without dual scattering (single
@@ -130,7 +132,7 @@ impl<'a> Shading<'a> {
 }
 
 /// One segment in screen space.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct ScreenSeg {
     a: Vec2,
     b: Vec2,
@@ -374,10 +376,14 @@ pub(crate) fn render_view(
         counts[i + 1] += counts[i];
     }
     let mut fill = counts.clone();
-    let mut binned = vec![0u32; counts[ntiles] as usize];
+    // The bins hold copies of the screen segments so a tile reads them sequentially (an
+    // index into `segs` would cost a cache miss per segment).
+    let none = (0u32, ScreenSeg::default());
+    let mut binned = vec![none; counts[ntiles] as usize];
     for l in &lists {
         for &(t, s) in l {
-            binned[fill[t as usize] as usize] = s;
+            let g = segs[s as usize].expect("binned segments project");
+            binned[fill[t as usize] as usize] = (s, g);
             fill[t as usize] += 1;
         }
     }
@@ -403,7 +409,7 @@ pub(crate) fn render_view(
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
             let bin = &binned[counts[t] as usize..counts[t + 1] as usize];
-            let out = render_tile(p, &view, &segs, bin, (x0, y0, tw, th), &pattern, q, seed);
+            let out = render_tile(p, &view, bin, (x0, y0, tw, th), &pattern, q, seed);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
@@ -458,8 +464,7 @@ struct HeadHit {
 fn render_tile(
     p: &Prepared,
     view: &View,
-    segs: &[Option<ScreenSeg>],
-    bin: &[u32],
+    bin: &[(u32, ScreenSeg)],
     (x0, y0, tw, th): (usize, usize, usize, usize),
     pattern: &[Vec2],
     q: &Quality,
@@ -523,8 +528,7 @@ fn render_tile(
     }
 
     let (fx0, fy0) = (x0 as f32, y0 as f32);
-    for &s in bin {
-        let g = segs[s as usize].as_ref().expect("binned segments project");
+    for &(s, ref g) in bin {
         let d = g.b - g.a;
         let l2 = d.length_squared();
         if l2 < 1e-12 {
@@ -667,6 +671,11 @@ fn shade_tile(
                 break;
             }
             let wgt = trans * f.cov;
+            if wgt < MIN_WEIGHT {
+                // Too faint to see: skip the shading, keep its coverage.
+                trans *= 1.0 - f.cov;
+                continue;
+            }
             if f.seg == HEAD {
                 let (Some(e), Some(hh)) = (&p.scene.head, &heads[i]) else {
                     continue;
