@@ -539,23 +539,6 @@ pub fn widen(v: f32, beta: f32) -> f32 {
 /// Smallest variance used in a Gaussian (keeps g finite when every width is zero).
 const MIN_VAR: f32 = 1e-12;
 
-/// Unit-area Gaussian g(x, v).
-#[inline]
-fn gauss_area(x: f32, v: f32) -> f32 {
-    let inv_v = 1.0 / v.max(MIN_VAR);
-    (-0.5 * x * x * inv_v).exp() * (inv_v * (0.5 / PI)).sqrt()
-}
-
-/// Unit-height Gaussian g'(x, v).
-#[inline]
-fn gauss_height(x: f32, v: f32) -> f32 {
-    (-0.5 * x * x / v.max(MIN_VAR)).exp()
-}
-
-fn map3(a: Rgb, b: Rgb, f: impl Fn(f32, f32) -> f32) -> Rgb {
-    Vec3::new(f(a.x, b.x), f(a.y, b.y), f(a.z, b.z))
-}
-
 /// The artist adjustments of dual scattering, prepared (radians).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Adjust {
@@ -755,16 +738,12 @@ impl DualAfc {
         if g.has_direct || g.has_scatter {
             let att = att.unwrap_or_else(|| self.attenuations(a.theta_i));
             let t = with_back_terms(att, self.d_b);
-            let (back, forward) = assemble(&a, &t, &g, adjust, self.d_f, self.d_b, |sf2| {
-                let th = a.theta_h;
-                let m = |lobe: usize| {
-                    map3(Vec3::splat(self.var[lobe]), sf2, |v, s| {
-                        gauss_height(th - self.shift[lobe], v + s)
-                    })
-                };
-                // Σ_X w_X M_X^G N_X^G, the glint with TRT's longitudinal shape.
-                self.scatter_w[0] * m(0) + self.scatter_w[1] * m(1) + self.scatter_w[2] * m(2)
+            let lobes = [0, 1, 2].map(|k| ScatterLobe {
+                weight: self.scatter_w[k],
+                shift: self.shift[k],
+                var: self.var[k],
             });
+            let (back, forward) = assemble(&a, &t, &g, adjust, self.d_f, self.d_b, &lobes);
             out.back = back;
             out.forward = forward;
         }
@@ -928,8 +907,18 @@ impl Globals {
     }
 }
 
+/// One lobe of the forward-scattering term `Σ_X w_X M_X^G N_X^G`: its weight `w_X N_X^G`
+/// (before normalization), longitudinal shift (radians) and variance (radians²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ScatterLobe {
+    weight: Rgb,
+    shift: f32,
+    var: f32,
+}
+
 /// The back and forward scattering parts of P (model.md §4) given the dual terms at θ_i and
-/// `lobes(σ_f²) = Σ_X w_X M_X^G N_X^G` (before normalization and the forward adjustment).
+/// up to four forward-scattering lobes. The Gaussians of a branch go through one batch of
+/// vectorized exponentials.
 #[inline]
 fn assemble(
     a: &PairAngles,
@@ -938,11 +927,10 @@ fn assemble(
     adjust: Option<&Adjust>,
     d_f: f32,
     d_b: f32,
-    lobes: impl Fn(Rgb) -> Rgb,
+    lobes: &[ScatterLobe],
 ) -> (Rgb, Rgb) {
-    let cos_d = a.theta_d.cos();
     // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
-    let k = a.theta_i.cos() / (cos_d * cos_d).max(1e-12);
+    let k = a.projection;
     let (back_shift, back_width) = match adjust {
         Some(adj) => (adj.back_shift, adj.back_width),
         None => (0.0, 0.0),
@@ -952,22 +940,46 @@ fn assemble(
         None => v,
     };
     // x = θ_h − Δ_b − α_Back per channel.
-    let x = Vec3::splat(a.theta_h) - t.delta_b - Vec3::splat(back_shift);
-    let var_b = t.sigma_b * t.sigma_b;
+    let x = (Vec3::splat(a.theta_h) - t.delta_b - Vec3::splat(back_shift)).to_array();
+    let var_b = (t.sigma_b * t.sigma_b).to_array();
+    // A unit-area Gaussian g(x, v ⊕ β_Back) as its exponent and its 1/sqrt(2πv).
+    let area = |c: usize, extra: f32| {
+        let inv_v = 1.0 / widen(var_b[c] + extra, back_width).max(MIN_VAR);
+        (-0.5 * x[c] * x[c] * inv_v, (inv_v * (0.5 / PI)).sqrt())
+    };
     let mut back = Vec3::ZERO;
     let mut forward = Vec3::ZERO;
     if g.has_direct {
-        let gb = map3(x, var_b, |x, v| gauss_area(x, widen(v, back_width)));
+        let [(e0, n0), (e1, n1), (e2, n2)] = [area(0, 0.0), area(1, 0.0), area(2, 0.0)];
+        let [x0, x1, x2, _] = crate::lanes::exp([e0, e1, e2, 0.0]);
+        let gb = Vec3::new(x0 * n0, x1 * n1, x2 * n2);
         // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
         back += back_w(t.big_a_b * gb * (2.0 / PI)) * (g.delta * d_b * k);
     }
     if g.has_scatter {
-        let gb = map3(x, var_b + g.sigma_f2, |x, v| {
-            gauss_area(x, widen(v, back_width))
-        });
+        let sf2 = g.sigma_f2.to_array();
+        let norms = [area(0, sf2[0]), area(1, sf2[1]), area(2, sf2[2])];
+        let mut args = [0f32; 16];
+        args[0] = norms[0].0;
+        args[1] = norms[1].0;
+        args[2] = norms[2].0;
+        for (l, lobe) in lobes.iter().enumerate().take(4) {
+            let d = a.theta_h - lobe.shift;
+            let h = -0.5 * d * d;
+            // Unit-height g'(θ_h − α_X, β_X² + σ_f²).
+            args[3 + 3 * l] = h / (lobe.var + sf2[0]).max(MIN_VAR);
+            args[4 + 3 * l] = h / (lobe.var + sf2[1]).max(MIN_VAR);
+            args[5 + 3 * l] = h / (lobe.var + sf2[2]).max(MIN_VAR);
+        }
+        let e = crate::lanes::exp(args);
+        let gb = Vec3::new(e[0] * norms[0].1, e[1] * norms[1].1, e[2] * norms[2].1);
         // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
         back += back_w(t.big_a_b * gb * 2.0) * g.through * (d_f * d_b * k);
-        let fwd = lobes(g.sigma_f2) * t.scale;
+        let mut sum = Vec3::ZERO;
+        for (l, lobe) in lobes.iter().enumerate().take(4) {
+            sum += lobe.weight * Vec3::new(e[3 + 3 * l], e[4 + 3 * l], e[5 + 3 * l]);
+        }
+        let fwd = sum * t.scale;
         let fwd = match adjust {
             Some(adj) => adj.forward * fwd,
             None => fwd,
@@ -1309,17 +1321,13 @@ impl PhysicalDual {
         if g.has_direct || g.has_scatter {
             let t = self.terms(a.theta_i);
             let r = self.tables.row_at(a.theta_i);
+            let lobes = [0, 1, 2, 3].map(|p| ScatterLobe {
+                weight: r.scatter[p],
+                shift: r.shift[p],
+                var: r.var[p],
+            });
             let (back, forward) =
-                assemble(&a, &t, &g, Some(&self.adjust), self.d_f, self.d_b, |sf2| {
-                    let mut sum = Vec3::ZERO;
-                    for p in 0..4 {
-                        let m = map3(Vec3::splat(r.var[p]), sf2, |v, s| {
-                            gauss_height(a.theta_h - r.shift[p], v + s)
-                        });
-                        sum += r.scatter[p] * m;
-                    }
-                    sum
-                });
+                assemble(&a, &t, &g, Some(&self.adjust), self.d_f, self.d_b, &lobes);
             out.back = back;
             out.forward = forward;
         }
