@@ -85,9 +85,7 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
         let v3 = |a: usize, b: usize, c: usize| -> CliResult<Vec3> {
             Ok(Vec3::new(num(req[a])?, num(req[b])?, num(req[c])?))
         };
-        let get = |k: usize, default: f32| -> CliResult<f32> {
-            opt[k].map_or(Ok(default), |col| num(col))
-        };
+        let get = |k: usize, default: f32| -> CliResult<f32> { opt[k].map_or(Ok(default), &num) };
         let strand = match opt[1] {
             None => 0,
             Some(col) => {

@@ -60,7 +60,7 @@ mod tests {
 
     #[test]
     fn f32_round_trips() {
-        for v in [0.1f32, 1.0 / 3.0, 7.654321e-20, 3.4e38, 1.17549435e-38] {
+        for v in [0.1f32, 1.0 / 3.0, 7.654321e-20, 3.4e38, f32::MIN_POSITIVE] {
             let s = g9(f64::from(v));
             assert_eq!(s.parse::<f32>().unwrap(), v, "{s}");
         }

@@ -66,7 +66,7 @@ pub struct PlotArgs {
 fn graph_material(path: &Path) -> CliResult<Material> {
     let compiled = compile_graph(path)?;
     Ok(match compiled.constant_material() {
-        Some(m) => m.clone(),
+        Some(m) => *m,
         None => compiled.material_at(&ShadingContext {
             strand: 0,
             t: 0.5,
