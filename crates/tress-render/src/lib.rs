@@ -40,7 +40,8 @@ pub struct RenderSettings {
     pub samples: u32,
     /// Worker threads; 0 = one per core.
     pub threads: usize,
-    /// Seed of the per-fragment jitter (the same seed gives the same image).
+    /// Seed for stochastic choices; the current renderer makes none (sample positions and the
+    /// h quadrature are fixed patterns), so every output is independent of it.
     pub seed: u64,
     /// Exposure in stops applied when writing PNG (EXR stays linear and unexposed).
     pub exposure: f32,

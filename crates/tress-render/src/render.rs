@@ -10,7 +10,8 @@ use tress_shading::Rgb;
 
 use crate::dom::DeepOpacityMap;
 use crate::ext::{
-    CompiledMaterial, Ellipsoid, ShadeSample, Shader, ShadingContext, StrandSet, TableCache,
+    CompiledMaterial, Ellipsoid, Material, ShadeSample, Shader, ShadingContext, StrandSet,
+    TableCache,
 };
 use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair};
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
@@ -56,6 +57,8 @@ pub(crate) struct Shading<'a> {
     material: &'a CompiledMaterial,
     constant: Option<Shader>,
     cache: &'a TableCache,
+    /// The physical model depends on h: average it over the covered part of the fiber.
+    physical: bool,
 }
 
 /// Per light, what reaches a shading point.
@@ -73,10 +76,12 @@ impl<'a> Shading<'a> {
         } else {
             None
         };
+        let physical = matches!(material.template(), Material::Physical { .. });
         Shading {
             material,
             constant,
             cache,
+            physical,
         }
     }
 
@@ -87,6 +92,7 @@ impl<'a> Shading<'a> {
         tangent: Vec3,
         wo: Vec3,
         h: f32,
+        h_half: f32,
         lights: &[LightAt],
     ) -> ShadeSample {
         let owned;
@@ -114,7 +120,34 @@ impl<'a> Shading<'a> {
             let wi_l = Vec3::new(l.wi.dot(x), l.wi.dot(y), l.wi.dot(z));
             let theta_i = wi_l.x.clamp(-1.0, 1.0).asin();
             let fs = shader.forward_from_hair_count(theta_i, l.n);
-            let s = shader.eval(wo_l, wi_l, ctx.strand, h, &fs);
+            let s = if self.physical && h_half > 0.05 {
+                // Two-point quadrature over the covered interval [h − h_half, h + h_half]
+                // (deterministic: a random h per fragment made the physical model sparkle).
+                let a = shader.eval(
+                    wo_l,
+                    wi_l,
+                    ctx.strand,
+                    (h - 0.5 * h_half).clamp(-1.0, 1.0),
+                    &fs,
+                );
+                let b = shader.eval(
+                    wo_l,
+                    wi_l,
+                    ctx.strand,
+                    (h + 0.5 * h_half).clamp(-1.0, 1.0),
+                    &fs,
+                );
+                ShadeSample {
+                    r: 0.5 * (a.r + b.r),
+                    tt: 0.5 * (a.tt + b.tt),
+                    trt: 0.5 * (a.trt + b.trt),
+                    glint: 0.5 * (a.glint + b.glint),
+                    back: 0.5 * (a.back + b.back),
+                    forward: 0.5 * (a.forward + b.forward),
+                }
+            } else {
+                shader.eval(wo_l, wi_l, ctx.strand, h, &fs)
+            };
             let e = if multiple {
                 l.irradiance
             } else {
@@ -150,7 +183,10 @@ struct Frag {
     cov: f32,
     seg: u32,
     u: f32,
+    /// Centroid of the covered part of the fiber, as h ∈ [−1, 1].
     h: f32,
+    /// Half length of the covered part, in h units.
+    h_half: f32,
 }
 
 const EMPTY: Frag = Frag {
@@ -159,6 +195,7 @@ const EMPTY: Frag = Frag {
     seg: HEAD - 1,
     u: 0.0,
     h: 0.0,
+    h_half: 0.0,
 };
 
 /// Everything that does not depend on the image resolution: prepared hair, shadow maps.
@@ -300,7 +337,7 @@ pub(crate) fn render_view(
     height: u32,
     samples: u32,
     q: &Quality,
-    seed: u64,
+    _seed: u64,
     progress: &(dyn Fn(f32) + Sync),
     progress_span: (f32, f32),
     cancel: &AtomicBool,
@@ -409,7 +446,7 @@ pub(crate) fn render_view(
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
             let bin = &binned[counts[t] as usize..counts[t + 1] as usize];
-            let out = render_tile(p, &view, bin, (x0, y0, tw, th), &pattern, q, seed);
+            let out = render_tile(p, &view, bin, (x0, y0, tw, th), &pattern, q);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
@@ -468,7 +505,6 @@ fn render_tile(
     (x0, y0, tw, th): (usize, usize, usize, usize),
     pattern: &[Vec2],
     q: &Quality,
-    seed: u64,
 ) -> TileOut {
     let k = q.k;
     let npx = tw * th;
@@ -520,6 +556,7 @@ fn render_tile(
                             seg: HEAD,
                             u: 0.0,
                             h: 0.0,
+                            h_half: 0.0,
                         },
                     );
                 }
@@ -601,12 +638,10 @@ fn render_tile(
                         continue;
                     }
                 }
-                // h: the centroid of the covered part of the ribbon, jittered within it for
-                // thin hair so the physical model sees the whole fiber, not only h = 0.
-                let centroid = h_acc / cov;
-                let width = spread / cov;
-                let jitter = pixel_hash(x0 + px, y0 + py, s, seed) - 0.5;
-                let hval = (centroid + jitter * 2.0 * width).clamp(-1.0, 1.0);
+                // h: the centroid and extent of the covered part of the fiber; a thin hair is
+                // covered whole, and the physical model then averages over h (see `shade`).
+                let centroid = (h_acc / cov).clamp(-1.0, 1.0);
+                let h_half = (spread / cov).clamp(0.0, 1.0);
                 insert(
                     &mut frags[i * k..(i + 1) * k],
                     &mut count[i],
@@ -617,7 +652,8 @@ fn render_tile(
                         cov: cov_px,
                         seg: s,
                         u,
-                        h: hval,
+                        h: centroid,
+                        h_half,
                     },
                 );
             }
@@ -702,7 +738,7 @@ fn shade_tile(
                     position: pos,
                 };
                 let wo = (view.eye - pos).normalize_or(-view.fwd);
-                let s = p.shading.shade(&ctx, tan, wo, f.h, &lights);
+                let s = p.shading.shade(&ctx, tan, wo, f.h, f.h_half, &lights);
                 out.lobes.r += s.r * wgt;
                 out.lobes.tt += s.tt * wgt;
                 out.lobes.trt += s.trt * wgt;
@@ -764,14 +800,6 @@ fn insert(slots: &mut [Frag], count: &mut u8, rem_trans: &mut f32, rem_rep: &mut
     }
     slots[j] = f;
     *count = (n_keep + 1) as u8;
-}
-
-/// A uniform value in [0,1) per (pixel, segment, seed).
-#[inline]
-fn pixel_hash(x: usize, y: usize, s: u32, seed: u64) -> f32 {
-    use tress_shading::hash::mix64;
-    let k = mix64(seed ^ mix64(((x as u64) << 40) ^ ((y as u64) << 20) ^ u64::from(s) << 1));
-    (k >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
 /// Renders with the given preparation at full settings.
