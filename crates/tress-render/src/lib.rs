@@ -62,6 +62,8 @@ impl Default for RenderSettings {
 
 /// Largest accepted image side, pixels.
 pub const MAX_SIDE: u32 = 16384;
+/// Largest accepted thread count.
+pub const MAX_THREADS: usize = 1024;
 /// Largest accepted samples per pixel.
 pub const MAX_SAMPLES: u32 = 256;
 
@@ -79,6 +81,12 @@ impl RenderSettings {
             return bad(format!(
                 "samples must be in 1..={MAX_SAMPLES}, got {}",
                 self.samples
+            ));
+        }
+        if self.threads > MAX_THREADS {
+            return bad(format!(
+                "threads must be at most {MAX_THREADS} (0 = one per core), got {}",
+                self.threads
             ));
         }
         if !self.exposure.is_finite() {
