@@ -590,63 +590,85 @@ fn write_field(m: &mut Material, f: Field, v: Vec3) {
     }
 }
 
-/// Writes `v` into lobe field `f` of lobe set `p` (one flat match).
-#[inline(always)]
-fn write_lobe(p: &mut AfcParams, f: Field, v: Vec3) {
-    use Field::*;
-    use LobeKind::*;
-    let x = v.x;
-    match f {
-        Color(_, R) => p.r.color = v,
-        Color(_, Tt) => p.tt.color = v,
-        Color(_, Trt) => p.trt.color = v,
-        Color(_, Glints) => p.glints.color = Some(v),
-        Intensity(_, R) => p.r.intensity = x,
-        Intensity(_, Tt) => p.tt.intensity = x,
-        Intensity(_, Trt) => p.trt.intensity = x,
-        Intensity(_, Glints) => p.glints.intensity = x,
-        Shift(_, R) => p.r.shift = x,
-        Shift(_, Tt) => p.tt.shift = x,
-        Shift(_, _) => p.trt.shift = x,
-        Width(_, R) => p.r.width = x,
-        Width(_, Tt) => p.tt.width = x,
-        Width(_, _) => p.trt.width = x,
-        AzimuthalWidth(_, Glints) => p.glints.azimuthal_width = x,
-        AzimuthalWidth(_, _) => p.tt.azimuthal_width = x,
-        AngleMin(_) => p.glints.angle_min = x,
-        AngleMax(_) => p.glints.angle_max = x,
-        Seed(_) => p.seed = x as u32,
-        _ => {}
-    }
+/// A lobe-set field a patch writes, resolved from [`Field`] at compile time so the per-point
+/// write is one flat jump (no nested set / lobe-kind matching).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Slot {
+    RColor,
+    TtColor,
+    TrtColor,
+    GlintsColor,
+    RIntensity,
+    TtIntensity,
+    TrtIntensity,
+    GlintsIntensity,
+    RShift,
+    TtShift,
+    TrtShift,
+    RWidth,
+    TtWidth,
+    TrtWidth,
+    GlintsAzimuthalWidth,
+    TtAzimuthalWidth,
+    AngleMin,
+    AngleMax,
+    Seed,
 }
 
-/// Writes `v` into field `f` of an AFC material.
-#[inline(always)]
-fn write_afc(a: &mut AfcMaterial, f: Field, v: Vec3) {
+/// The lobe set and slot of a lobe field (`None` for dual and physical fields); the mapping
+/// is the one [`write_field`] uses.
+fn slot_of(f: Field) -> Option<(Set, Slot)> {
     use Field::*;
-    let set = match f {
-        Color(s, _)
-        | Intensity(s, _)
-        | Shift(s, _)
-        | Width(s, _)
-        | AzimuthalWidth(s, _)
-        | AngleMin(s)
-        | AngleMax(s)
-        | Seed(s) => s,
-        _ => {
-            if let Some(mp) = &mut a.multiple {
-                write_dual(mp, f, v);
-            }
-            return;
-        }
+    use LobeKind::*;
+    let s = match f {
+        Color(s, R) => (s, Slot::RColor),
+        Color(s, Tt) => (s, Slot::TtColor),
+        Color(s, Trt) => (s, Slot::TrtColor),
+        Color(s, Glints) => (s, Slot::GlintsColor),
+        Intensity(s, R) => (s, Slot::RIntensity),
+        Intensity(s, Tt) => (s, Slot::TtIntensity),
+        Intensity(s, Trt) => (s, Slot::TrtIntensity),
+        Intensity(s, Glints) => (s, Slot::GlintsIntensity),
+        Shift(s, R) => (s, Slot::RShift),
+        Shift(s, Tt) => (s, Slot::TtShift),
+        Shift(s, _) => (s, Slot::TrtShift),
+        Width(s, R) => (s, Slot::RWidth),
+        Width(s, Tt) => (s, Slot::TtWidth),
+        Width(s, _) => (s, Slot::TrtWidth),
+        AzimuthalWidth(s, Glints) => (s, Slot::GlintsAzimuthalWidth),
+        AzimuthalWidth(s, _) => (s, Slot::TtAzimuthalWidth),
+        AngleMin(s) => (s, Slot::AngleMin),
+        AngleMax(s) => (s, Slot::AngleMax),
+        Seed(s) => (s, Slot::Seed),
+        _ => return None,
     };
-    match set {
-        Set::Single => write_lobe(&mut a.single, f, v),
-        Set::Multiple => {
-            if let Some(mp) = &mut a.multiple {
-                write_lobe(&mut mp.lobes, f, v);
-            }
-        }
+    Some(s)
+}
+
+/// Writes `v` into slot `s` of lobe set `p` (one flat match).
+#[inline(always)]
+fn write_slot(p: &mut AfcParams, s: Slot, v: Vec3) {
+    let x = v.x;
+    match s {
+        Slot::RColor => p.r.color = v,
+        Slot::TtColor => p.tt.color = v,
+        Slot::TrtColor => p.trt.color = v,
+        Slot::GlintsColor => p.glints.color = Some(v),
+        Slot::RIntensity => p.r.intensity = x,
+        Slot::TtIntensity => p.tt.intensity = x,
+        Slot::TrtIntensity => p.trt.intensity = x,
+        Slot::GlintsIntensity => p.glints.intensity = x,
+        Slot::RShift => p.r.shift = x,
+        Slot::TtShift => p.tt.shift = x,
+        Slot::TrtShift => p.trt.shift = x,
+        Slot::RWidth => p.r.width = x,
+        Slot::TtWidth => p.tt.width = x,
+        Slot::TrtWidth => p.trt.width = x,
+        Slot::GlintsAzimuthalWidth => p.glints.azimuthal_width = x,
+        Slot::TtAzimuthalWidth => p.tt.azimuthal_width = x,
+        Slot::AngleMin => p.glints.angle_min = x,
+        Slot::AngleMax => p.glints.angle_max = x,
+        Slot::Seed => p.seed = x as u32,
     }
 }
 
@@ -684,6 +706,58 @@ impl Patch {
         let v = self.reg.get(regs);
         let c = v.clamp(Vec3A::splat(self.lo), Vec3A::splat(self.hi));
         Vec3A::select(v.is_finite_mask(), c, self.fallback).into()
+    }
+}
+
+/// A patch lowered for the per-point loop: its target resolved to `T` and its range
+/// pre-splatted (the same clamp and fallback as [`Patch::value`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Lowered<T> {
+    target: T,
+    reg: R,
+    lo: Vec3A,
+    hi: Vec3A,
+    fallback: Vec3A,
+}
+
+impl<T: Copy> Lowered<T> {
+    fn new(p: &Patch, target: T) -> Self {
+        Lowered {
+            target,
+            reg: p.reg,
+            lo: Vec3A::splat(p.lo),
+            hi: Vec3A::splat(p.hi),
+            fallback: p.fallback,
+        }
+    }
+
+    #[inline(always)]
+    fn value<const N: usize>(&self, regs: &[Vec3A; N]) -> Vec3 {
+        let v = self.reg.get(regs);
+        let c = v.clamp(self.lo, self.hi);
+        Vec3A::select(v.is_finite_mask(), c, self.fallback).into()
+    }
+}
+
+/// The patches of an AFC material split by destination, so each loop is one flat match.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct AfcPatches {
+    single: Vec<Lowered<Slot>>,
+    multiple: Vec<Lowered<Slot>>,
+    dual: Vec<Lowered<Field>>,
+}
+
+impl AfcPatches {
+    fn lower(patches: &[Patch]) -> Self {
+        let mut out = AfcPatches::default();
+        for p in patches {
+            match slot_of(p.field) {
+                Some((Set::Single, s)) => out.single.push(Lowered::new(p, s)),
+                Some((Set::Multiple, s)) => out.multiple.push(Lowered::new(p, s)),
+                None => out.dual.push(Lowered::new(p, p.field)),
+            }
+        }
+        out
     }
 }
 
@@ -737,6 +811,8 @@ pub struct CompiledMaterial {
     template: Material,
     ops: Vec<Op>,
     patches: Vec<Patch>,
+    /// `patches` lowered for an AFC template (empty for a physical one).
+    afc_patches: AfcPatches,
     /// With linked coupling the multiple-scattering lobes mirror the single set per point.
     mirror_lobes: bool,
     textures: Vec<Arc<Texture>>,
@@ -801,8 +877,17 @@ impl CompiledMaterial {
         // Match the material once, then each patch is one jump to its field.
         match m {
             Material::Afc(a) => {
-                for p in &self.patches {
-                    write_afc(a, p.field, p.value(regs));
+                let lp = &self.afc_patches;
+                for p in &lp.single {
+                    write_slot(&mut a.single, p.target, p.value(regs));
+                }
+                if let Some(mp) = &mut a.multiple {
+                    for p in &lp.multiple {
+                        write_slot(&mut mp.lobes, p.target, p.value(regs));
+                    }
+                    for p in &lp.dual {
+                        write_dual(mp, p.target, p.value(regs));
+                    }
                 }
                 if self.mirror_lobes {
                     if let Some(mp) = &mut a.multiple {
@@ -1465,6 +1550,10 @@ impl<'a, 'd> Compiler<'a, 'd> {
             name: self.an.doc.name.clone(),
             template: m,
             ops: self.ops,
+            afc_patches: match m {
+                Material::Afc(_) => AfcPatches::lower(&self.patches),
+                Material::Physical { .. } => AfcPatches::default(),
+            },
             patches: self.patches,
             mirror_lobes,
             textures: self.textures,
