@@ -28,6 +28,10 @@ pub struct RenderArgs {
     /// Light preset: key, rim, back, three_point, studio.
     #[arg(long)]
     pub lights: Option<String>,
+    /// Turn camera and lights together about the vertical, degrees (default: 150 for the
+    /// procedural head, so the hair rather than the face is seen; 0 otherwise).
+    #[arg(long = "orbit", value_name = "DEG", allow_negative_numbers = true)]
+    pub orbit_deg: Option<f32>,
     /// A scene file (camera, lights, background, head; see crates/tress-render/SCENE.md).
     #[arg(long, value_name = "SCENE.json")]
     pub scene: Option<PathBuf>,
@@ -56,6 +60,9 @@ pub struct RenderArgs {
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
 }
+
+/// The procedural head's default view: from behind and to the side, where the hair is.
+const DEFAULT_HEAD_ORBIT_DEG: f32 = 150.0;
 
 /// Parses `WxH`.
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -145,11 +152,7 @@ pub fn build_scene(
     strands: &StrandSet,
     head: Option<tress_hair::Ellipsoid>,
 ) -> CliResult<Scene> {
-    let mut bounds = strands.bounds();
-    if let Some(h) = &head {
-        bounds.0 = bounds.0.min(h.center - h.radii);
-        bounds.1 = bounds.1.max(h.center + h.radii);
-    }
+    let bounds = tress_render::framing_bounds(strands, head.as_ref());
     let mut scene = match scene_file {
         Some(path) => {
             Scene::from_json(&read_text(path)?, &path.display().to_string(), bounds, head)
@@ -198,7 +201,21 @@ pub fn run(a: &RenderArgs) -> CliResult {
     }
     let material = compile_graph(&a.graph)?;
     let (strands, head) = load_hair(&a.hair, a.style, a.strands, a.seed)?;
-    let scene = build_scene(a.scene.as_deref(), a.lights.as_deref(), &strands, head)?;
+    let mut scene = build_scene(a.scene.as_deref(), a.lights.as_deref(), &strands, head)?;
+    let default_orbit = if a.hair == "head" && a.scene.is_none() {
+        DEFAULT_HEAD_ORBIT_DEG
+    } else {
+        0.0
+    };
+    let orbit = a.orbit_deg.unwrap_or(default_orbit);
+    if !orbit.is_finite() {
+        return Err(CliError::new(format!(
+            "--orbit {orbit}: must be a finite angle"
+        )));
+    }
+    if orbit != 0.0 {
+        scene = scene.orbit_rig(orbit);
+    }
     let settings = RenderSettings {
         width: a.size.0,
         height: a.size.1,

@@ -480,6 +480,44 @@ impl Scene {
         })
     }
 
+    /// The scene seen from `angle_deg` further around the camera's up axis: the camera and every
+    /// light turn together about the camera target, so the lighting keeps its place relative to
+    /// the view (a turntable, by contrast, orbits the camera alone).
+    pub fn orbit_rig(&self, angle_deg: f32) -> Scene {
+        let axis = self.camera.up.try_normalize().unwrap_or(Vec3::Y);
+        let rot = Mat3::from_axis_angle(axis, angle_deg.to_radians());
+        let pivot = self.camera.target;
+        let lights = self
+            .lights
+            .iter()
+            .map(|l| Light {
+                kind: match l.kind {
+                    LightKind::Directional { direction } => LightKind::Directional {
+                        direction: rot * direction,
+                    },
+                    LightKind::Point { position } => LightKind::Point {
+                        position: pivot + rot * (position - pivot),
+                    },
+                    LightKind::Spot {
+                        position,
+                        direction,
+                        cone_deg,
+                    } => LightKind::Spot {
+                        position: pivot + rot * (position - pivot),
+                        direction: rot * direction,
+                        cone_deg,
+                    },
+                },
+                ..*l
+            })
+            .collect();
+        Scene {
+            camera: self.camera.orbit(angle_deg),
+            lights,
+            ..self.clone()
+        }
+    }
+
     /// Checks every number of the scene, naming the offending field.
     pub fn validate(&self) -> Result<(), String> {
         self.camera.validate()?;
