@@ -16,6 +16,10 @@ use tress_shading::physical::{PhysicalHair, PhysicalParams};
 pub enum BenchKind {
     /// Per-evaluation cost of the physical, AFC and dual scattering functions.
     Shading,
+    /// The renderer's preview workload: time, 1 → 2 thread scaling, twice the strands.
+    Render,
+    /// The renderer's final-frame workload (1024², 100k strands × 24 segments, three lights).
+    Final,
 }
 
 /// pbrt-v3's `HairBSDF::f()` on this machine (shared/reference/README.md), for the ratio target.
@@ -59,6 +63,20 @@ fn time_ns(pairs: &[(Vec3, Vec3)], mut f: impl FnMut(Vec3, Vec3, u32) -> f32) ->
 pub fn run(kind: BenchKind) -> CliResult<String> {
     match kind {
         BenchKind::Shading => Ok(shading()),
+        BenchKind::Render => tress_render::bench::bench_report(5)
+            .map_err(|e| crate::error::CliError::new(format!("bench render: {e}"))),
+        BenchKind::Final => {
+            let fail = |e: tress_render::RenderError| {
+                crate::error::CliError::new(format!("bench final: {e}"))
+            };
+            let p = tress_render::bench::prepare(&tress_render::bench::FINAL);
+            let (_, t) = tress_render::bench::run(&p, 0).map_err(fail)?;
+            Ok(format!(
+                "{}: {:.2} s on all cores (target 20 s)\n",
+                tress_render::bench::FINAL.name,
+                t.as_secs_f64()
+            ))
+        }
     }
 }
 
