@@ -76,6 +76,8 @@ pub struct ViewSettings {
     pub physical_graph: Option<PathBuf>,
     /// θ_i of the panel plots, degrees.
     pub theta_i_deg: f32,
+    /// Which panel plot is shown.
+    pub plot: PlotSlot,
 }
 
 impl Default for ViewSettings {
@@ -88,6 +90,7 @@ impl Default for ViewSettings {
             wipe: 0.5,
             physical_graph: None,
             theta_i_deg: 20.0,
+            plot: PlotSlot::Azimuthal,
         }
     }
 }
@@ -163,6 +166,8 @@ pub struct EditorApp {
     pub frame_stats: FrameStats,
     /// Set when the app wants the window closed (tests read it; eframe gets a Close command).
     pub quit: bool,
+    /// The canvas zoom and pan of the last frame: canvas (layer) coordinates to screen points.
+    pub canvas_to_screen: egui::emath::TSTransform,
     preview: Option<PreviewWorker>,
     compare_preview: Option<PreviewWorker>,
     plots: Option<PlotWorker>,
@@ -217,6 +222,7 @@ impl EditorApp {
             palette_filter: String::new(),
             frame_stats: FrameStats::default(),
             quit: false,
+            canvas_to_screen: egui::emath::TSTransform::IDENTITY,
             preview: None,
             compare_preview: None,
             plots: None,
@@ -408,7 +414,11 @@ impl EditorApp {
     fn replace_state(&mut self, s: EditorState) {
         self.state = s;
         self.canvas = Canvas::from_document(&self.state.doc);
-        self.view.physical_graph = self.view.physical_graph.clone().or_else(|| self.default_physical_graph());
+        self.view.physical_graph = self
+            .view
+            .physical_graph
+            .clone()
+            .or_else(|| self.default_physical_graph());
         if let Some(dir) = &self.opts.config_dir {
             Recovery::clear(dir);
         }
@@ -449,7 +459,9 @@ impl EditorApp {
                 self.state = s;
                 self.canvas = Canvas::from_document(&self.state.doc);
             }
-            Err(d) => self.dialog = Some(Dialog::Error(format!("The recovery file is damaged:\n{d}"))),
+            Err(d) => {
+                self.dialog = Some(Dialog::Error(format!("The recovery file is damaged:\n{d}")))
+            }
         }
     }
 
@@ -482,7 +494,11 @@ impl EditorApp {
         let key = format!("{}|{:?}", self.material_key(), self.preview_settings);
         if let Some(p) = &mut self.preview {
             if self.preview_key.as_ref() != Some(&key) {
-                p.request(&self.state.doc, self.state.base_dir(), &self.preview_settings);
+                p.request(
+                    &self.state.doc,
+                    self.state.base_dir(),
+                    &self.preview_settings,
+                );
                 self.preview_key = Some(key.clone());
             }
         }
@@ -514,7 +530,7 @@ impl EditorApp {
                     doc: self.state.doc.clone(),
                     base_dir: self.state.base_dir(),
                     theta_i_deg: self.view.theta_i_deg,
-                    panel_px: [360, 300],
+                    panel_px: [480, 360],
                     compare: physical_doc.map(|d| d.0),
                 });
                 self.plot_key = Some(pkey);
@@ -533,14 +549,18 @@ impl EditorApp {
                     self.live = Some(f);
                     self.view_key = None;
                 }
-                PreviewResult::Error { generation, message } => {
+                PreviewResult::Error {
+                    generation,
+                    message,
+                } => {
                     if generation == gen {
                         self.preview_error = Some(message);
                     }
                 }
             }
         }
-        if let Some(PreviewResult::Frame(f)) = self.compare_preview.as_mut().and_then(|p| p.poll()) {
+        if let Some(PreviewResult::Frame(f)) = self.compare_preview.as_mut().and_then(|p| p.poll())
+        {
             self.physical = Some(f);
             self.view_key = None;
         }
@@ -598,14 +618,22 @@ impl EditorApp {
             self.view.exposure_stops,
             self.view.compare,
             self.pinned.as_ref().map_or(0, |p| p.generation)
-                + self.physical.as_ref().map_or(0, |p| p.generation * 1000 + p.pass as u64)
+                + self
+                    .physical
+                    .as_ref()
+                    .map_or(0, |p| p.generation * 1000 + p.pass as u64)
         );
         if self.view_key.as_ref() == Some(&key) {
             return;
         }
         self.view_key = Some(key);
         let show = |f: &PreviewFrame| {
-            preview::composite(f, &self.view.aov, &self.view.lobe_on, self.view.exposure_stops)
+            preview::composite(
+                f,
+                &self.view.aov,
+                &self.view.lobe_on,
+                self.view.exposure_stops,
+            )
         };
         if let Some(f) = &self.live {
             let img = show(f);
@@ -692,7 +720,9 @@ impl EditorApp {
 
     fn screenshot_step(&mut self, ctx: &egui::Context) {
         let settled = self.preview_settled()
-            && (self.plots.is_none() || self.plot_tex.contains_key(&PlotSlot::Azimuthal) || !self.plot_errors.is_empty());
+            && (self.plots.is_none()
+                || self.plot_tex.contains_key(&PlotSlot::Azimuthal)
+                || !self.plot_errors.is_empty());
         let rendering = self.rendering;
         let stats = self.frame_stats.clone();
         let lat = self.first_image_latencies_ms();
@@ -773,7 +803,10 @@ impl EditorApp {
             self.state.duplicate(&sel);
         }
         let (copy, paste, delete) = ctx.input(|i| {
-            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy | egui::Event::Cut))
+            let copy = i
+                .events
+                .iter()
+                .any(|e| matches!(e, egui::Event::Copy | egui::Event::Cut))
                 || i.key_pressed(Key::C) && i.modifiers.command;
             let paste = i.events.iter().any(|e| matches!(e, egui::Event::Paste(_)))
                 || i.key_pressed(Key::V) && i.modifiers.command;
@@ -842,7 +875,10 @@ impl EditorApp {
             ui.menu_button("Edit", |ui| {
                 let undo = self.state.undo_label().map(|l| format!("Undo {l}"));
                 if ui
-                    .add_enabled(undo.is_some(), egui::Button::new(undo.unwrap_or("Undo".into())))
+                    .add_enabled(
+                        undo.is_some(),
+                        egui::Button::new(undo.unwrap_or("Undo".into())),
+                    )
                     .clicked()
                 {
                     self.state.undo();
@@ -850,7 +886,10 @@ impl EditorApp {
                 }
                 let redo = self.state.redo_label().map(|l| format!("Redo {l}"));
                 if ui
-                    .add_enabled(redo.is_some(), egui::Button::new(redo.unwrap_or("Redo".into())))
+                    .add_enabled(
+                        redo.is_some(),
+                        egui::Button::new(redo.unwrap_or("Redo".into())),
+                    )
                     .clicked()
                 {
                     self.state.redo();
@@ -864,15 +903,24 @@ impl EditorApp {
                     ui.close();
                 }
                 let can_paste = !self.state.clipboard.nodes.is_empty();
-                if ui.add_enabled(can_paste, egui::Button::new("Paste")).clicked() {
+                if ui
+                    .add_enabled(can_paste, egui::Button::new("Paste"))
+                    .clicked()
+                {
                     self.state.paste([40.0, 40.0]);
                     ui.close();
                 }
-                if ui.add_enabled(has_sel, egui::Button::new("Duplicate")).clicked() {
+                if ui
+                    .add_enabled(has_sel, egui::Button::new("Duplicate"))
+                    .clicked()
+                {
                     self.state.duplicate(&sel);
                     ui.close();
                 }
-                if ui.add_enabled(has_sel, egui::Button::new("Delete")).clicked() {
+                if ui
+                    .add_enabled(has_sel, egui::Button::new("Delete"))
+                    .clicked()
+                {
                     self.state.delete_nodes(&sel);
                     ui.close();
                 }
@@ -921,14 +969,20 @@ impl EditorApp {
                             f.height,
                             f.pass,
                             if f.final_pass { " (final)" } else { "" },
-                            self.first_image_latencies_ms().last().copied().unwrap_or(f.latency_ms)
+                            self.first_image_latencies_ms()
+                                .last()
+                                .copied()
+                                .unwrap_or(f.latency_ms)
                         ))
                         .weak(),
                     );
                 }
                 ui.label(
-                    RichText::new(format!("UI worst {:.1} ms", self.frame_stats.worst_while_rendering_ms.max(0.0)))
-                        .weak(),
+                    RichText::new(format!(
+                        "UI worst {:.1} ms",
+                        self.frame_stats.worst_while_rendering_ms.max(0.0)
+                    ))
+                    .weak(),
                 );
             });
         });
@@ -956,7 +1010,10 @@ impl EditorApp {
                                     let b = ui.button(pretty_kind(t.name)).on_hover_text(t.doc);
                                     if b.clicked() {
                                         let n = self.state.doc.nodes.len() as f32;
-                                        let pos = [center[0] + 20.0 * (n % 8.0), center[1] + 20.0 * (n % 8.0)];
+                                        let pos = [
+                                            center[0] + 20.0 * (n % 8.0),
+                                            center[1] + 20.0 * (n % 8.0),
+                                        ];
                                         let _ = self.state.add_node(t.name, pos);
                                     }
                                 }
@@ -974,7 +1031,9 @@ impl EditorApp {
             return [100.0, 100.0];
         }
         let n = ps.len() as f32;
-        let (sx, sy) = ps.values().fold((0.0, 0.0), |a, p| (a.0 + p[0], a.1 + p[1]));
+        let (sx, sy) = ps
+            .values()
+            .fold((0.0, 0.0), |a, p| (a.0 + p[0], a.1 + p[1]));
         [sx / n + 60.0, sy / n + 60.0]
     }
 
@@ -993,36 +1052,53 @@ impl EditorApp {
             return;
         };
         ui.label(RichText::new(t.doc).weak().small());
-        for d in self.state.node_diagnostics(&id).filter(|d| d.input.is_none()) {
+        for d in self
+            .state
+            .node_diagnostics(&id)
+            .filter(|d| d.input.is_none())
+        {
             ui.colored_label(ERROR_COLOR, format!("⚠ {}", d.message));
         }
-        egui::ScrollArea::vertical().id_salt("inspector-scroll").show(ui, |ui| {
-            ui.spacing_mut().slider_width = 110.0;
-            for def in t.inputs {
-                let linked = widgets::is_linked(&self.state, &id, def.name);
-                ui.horizontal(|ui| {
-                    if linked {
-                        let from = match self.state.node(&id).and_then(|n| n.inputs.get(def.name)) {
-                            Some(tress_graph::InputValue::Link { from, .. }) => from.clone(),
-                            _ => String::new(),
-                        };
-                        ui.label(format!("{} ← {from}", def.name));
-                        if ui.small_button("unlink").clicked() {
-                            self.state.disconnect(&id, def.name);
+        egui::ScrollArea::vertical()
+            .id_salt("inspector-scroll")
+            .show(ui, |ui| {
+                ui.spacing_mut().slider_width = 110.0;
+                for def in t.inputs {
+                    let linked = widgets::is_linked(&self.state, &id, def.name);
+                    ui.horizontal(|ui| {
+                        if linked {
+                            let from =
+                                match self.state.node(&id).and_then(|n| n.inputs.get(def.name)) {
+                                    Some(tress_graph::InputValue::Link { from, .. }) => {
+                                        from.clone()
+                                    }
+                                    _ => String::new(),
+                                };
+                            ui.label(format!("{} ← {from}", def.name));
+                            if ui.small_button("unlink").clicked() {
+                                self.state.disconnect(&id, def.name);
+                            }
+                        } else if def.ty.accepts_literal() {
+                            widgets::input_widget(ui, &mut self.state, &id, def, true);
+                            let set = self
+                                .state
+                                .node(&id)
+                                .is_some_and(|n| n.inputs.contains_key(def.name));
+                            if set
+                                && ui
+                                    .small_button("↺")
+                                    .on_hover_text("back to the default")
+                                    .clicked()
+                            {
+                                self.state.set_input(&id, def.name, None, false);
+                            }
+                        } else {
+                            ui.label(RichText::new(format!("{}: not connected", def.name)).weak());
                         }
-                    } else if def.ty.accepts_literal() {
-                        widgets::input_widget(ui, &mut self.state, &id, def, true);
-                        let set = self.state.node(&id).is_some_and(|n| n.inputs.contains_key(def.name));
-                        if set && ui.small_button("↺").on_hover_text("back to the default").clicked() {
-                            self.state.set_input(&id, def.name, None, false);
-                        }
-                    } else {
-                        ui.label(RichText::new(format!("{}: not connected", def.name)).weak());
-                    }
-                });
-                widgets::input_errors(ui, &self.state, &id, def.name, true);
-            }
-        });
+                    });
+                    widgets::input_errors(ui, &self.state, &id, def.name, true);
+                }
+            });
     }
 
     fn right_panel(&mut self, ui: &mut Ui) {
@@ -1039,8 +1115,9 @@ impl EditorApp {
     }
 
     fn preview_image(&mut self, ui: &mut Ui) {
-        let side = ui.available_width().min(360.0);
-        let (rect, resp) = ui.allocate_exact_size(egui::vec2(side, side), egui::Sense::click_and_drag());
+        let side = ui.available_width().min(340.0);
+        let (rect, resp) =
+            ui.allocate_exact_size(egui::vec2(side, side), egui::Sense::click_and_drag());
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 4.0, Color32::from_rgb(38, 38, 42));
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
@@ -1055,15 +1132,41 @@ impl EditorApp {
                 let left = egui::Rect::from_min_max(rect.min, egui::pos2(x, rect.bottom()));
                 let right = egui::Rect::from_min_max(egui::pos2(x, rect.top()), rect.max);
                 let u = self.view.wipe;
-                painter.image(a.id(), left, egui::Rect::from_min_max(uv.min, egui::pos2(u, 1.0)), Color32::WHITE);
-                painter.image(b.id(), right, egui::Rect::from_min_max(egui::pos2(u, 0.0), uv.max), Color32::WHITE);
+                painter.image(
+                    a.id(),
+                    left,
+                    egui::Rect::from_min_max(uv.min, egui::pos2(u, 1.0)),
+                    Color32::WHITE,
+                );
+                painter.image(
+                    b.id(),
+                    right,
+                    egui::Rect::from_min_max(egui::pos2(u, 0.0), uv.max),
+                    Color32::WHITE,
+                );
                 painter.line_segment(
                     [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
                     egui::Stroke::new(1.5, Color32::WHITE),
                 );
-                let a_name = if self.view.compare == CompareMode::Pinned { "A: pinned" } else { "A: physical" };
-                painter.text(rect.left_top() + egui::vec2(6.0, 4.0), egui::Align2::LEFT_TOP, a_name, egui::FontId::proportional(12.0), Color32::WHITE);
-                painter.text(rect.right_top() + egui::vec2(-6.0, 4.0), egui::Align2::RIGHT_TOP, "B: live", egui::FontId::proportional(12.0), Color32::WHITE);
+                let a_name = if self.view.compare == CompareMode::Pinned {
+                    "A: pinned"
+                } else {
+                    "A: physical"
+                };
+                painter.text(
+                    rect.left_top() + egui::vec2(6.0, 4.0),
+                    egui::Align2::LEFT_TOP,
+                    a_name,
+                    egui::FontId::proportional(12.0),
+                    Color32::WHITE,
+                );
+                painter.text(
+                    rect.right_top() + egui::vec2(-6.0, 4.0),
+                    egui::Align2::RIGHT_TOP,
+                    "B: live",
+                    egui::FontId::proportional(12.0),
+                    Color32::WHITE,
+                );
             }
             (Some(b), None) => {
                 painter.image(b.id(), rect, uv, Color32::WHITE);
@@ -1080,87 +1183,116 @@ impl EditorApp {
             );
             painter.galley(rect.left_top() + egui::vec2(8.0, 8.0), galley, ERROR_COLOR);
         } else if self.live_tex.is_none() {
-            let msg = if self.opts.preview { "rendering…" } else { "preview off" };
-            painter.text(rect.center(), egui::Align2::CENTER_CENTER, msg, egui::FontId::proportional(14.0), Color32::GRAY);
+            let msg = if self.opts.preview {
+                "rendering…"
+            } else {
+                "preview off"
+            };
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                msg,
+                egui::FontId::proportional(14.0),
+                Color32::GRAY,
+            );
         }
     }
 
     fn preview_controls(&mut self, ui: &mut Ui) {
-        egui::Grid::new("preview-controls").num_columns(2).spacing([8.0, 4.0]).show(ui, |ui| {
-            ui.label("Lights");
-            egui::ComboBox::from_id_salt("light-preset")
-                .selected_text(self.preview_settings.light_preset.as_str())
-                .show_ui(ui, |ui| {
-                    for p in preview::LIGHT_PRESETS {
-                        ui.selectable_value(&mut self.preview_settings.light_preset, p.to_string(), p);
-                    }
-                });
-            ui.end_row();
-            ui.label("Hair");
-            ui.horizontal(|ui| {
-                egui::ComboBox::from_id_salt("hair-style")
-                    .selected_text(self.preview_settings.style.as_str())
+        egui::Grid::new("preview-controls")
+            .num_columns(2)
+            .spacing([8.0, 4.0])
+            .show(ui, |ui| {
+                ui.label("Lights");
+                egui::ComboBox::from_id_salt("light-preset")
+                    .selected_text(self.preview_settings.light_preset.as_str())
                     .show_ui(ui, |ui| {
-                        for s in preview::STYLES {
-                            ui.selectable_value(&mut self.preview_settings.style, s.to_string(), s);
+                        for p in preview::LIGHT_PRESETS {
+                            ui.selectable_value(
+                                &mut self.preview_settings.light_preset,
+                                p.to_string(),
+                                p,
+                            );
                         }
                     });
-                egui::ComboBox::from_id_salt("hair-strands")
-                    .selected_text(format!("{} strands", self.preview_settings.strands))
-                    .show_ui(ui, |ui| {
-                        for n in [2_000usize, 5_000, 10_000, 20_000, 50_000] {
-                            ui.selectable_value(&mut self.preview_settings.strands, n, format!("{n} strands"));
-                        }
-                    });
-            });
-            ui.end_row();
-            ui.label("Orbit");
-            // The orbit slider re-renders on release, not on every drag step.
-            let mut orbit = self.preview_settings.orbit_deg;
-            let r = ui.add(egui::Slider::new(&mut orbit, -180.0..=180.0).suffix("°"));
-            if r.changed() {
-                self.preview_settings.orbit_deg = orbit;
-            }
-            ui.end_row();
-            ui.label("AOV");
-            egui::ComboBox::from_id_salt("aov")
-                .selected_text(self.view.aov.as_str())
-                .show_ui(ui, |ui| {
-                    for a in preview::AOVS {
-                        ui.selectable_value(&mut self.view.aov, a.to_string(), a);
-                    }
+                ui.end_row();
+                ui.label("Hair");
+                ui.horizontal(|ui| {
+                    egui::ComboBox::from_id_salt("hair-style")
+                        .selected_text(self.preview_settings.style.as_str())
+                        .show_ui(ui, |ui| {
+                            for s in preview::STYLES {
+                                ui.selectable_value(
+                                    &mut self.preview_settings.style,
+                                    s.to_string(),
+                                    s,
+                                );
+                            }
+                        });
+                    egui::ComboBox::from_id_salt("hair-strands")
+                        .selected_text(format!("{} strands", self.preview_settings.strands))
+                        .show_ui(ui, |ui| {
+                            for n in [2_000usize, 5_000, 10_000, 20_000, 50_000] {
+                                ui.selectable_value(
+                                    &mut self.preview_settings.strands,
+                                    n,
+                                    format!("{n} strands"),
+                                );
+                            }
+                        });
                 });
-            ui.end_row();
-            ui.label("Lobes");
-            ui.horizontal(|ui| {
-                let names = ["R", "TT", "TRT", "G", "BS", "FS"];
-                for (k, n) in names.iter().enumerate() {
-                    let on = self.view.lobe_on[k];
-                    let r = ui
-                        .selectable_label(on, *n)
-                        .on_hover_text("click: mute/unmute · shift-click: solo · double-click: all on");
-                    if r.double_clicked() {
-                        self.view.lobe_on = [true; 6];
-                    } else if r.clicked() {
-                        if ui.input(|i| i.modifiers.shift) {
-                            self.view.lobe_on = [false; 6];
-                            self.view.lobe_on[k] = true;
-                        } else {
-                            self.view.lobe_on[k] = !on;
-                        }
-                    }
+                ui.end_row();
+                ui.label("Orbit");
+                // The orbit slider re-renders on release, not on every drag step.
+                let mut orbit = self.preview_settings.orbit_deg;
+                let r = ui.add(egui::Slider::new(&mut orbit, -180.0..=180.0).suffix("°"));
+                if r.changed() {
+                    self.preview_settings.orbit_deg = orbit;
                 }
-            });
-            ui.end_row();
-            ui.label("Exposure");
-            ui.add(egui::Slider::new(&mut self.view.exposure_stops, -4.0..=4.0).suffix(" EV"));
-            ui.end_row();
-            ui.label("A/B");
-            ui.horizontal(|ui| {
-                ui.selectable_value(&mut self.view.compare, CompareMode::Off, "off");
-                ui.selectable_value(&mut self.view.compare, CompareMode::Pinned, "pinned");
-                ui.add_enabled_ui(self.view.physical_graph.is_some(), |ui| {
-                    ui.selectable_value(&mut self.view.compare, CompareMode::Physical, "physical")
+                ui.end_row();
+                ui.label("AOV");
+                egui::ComboBox::from_id_salt("aov")
+                    .selected_text(self.view.aov.as_str())
+                    .show_ui(ui, |ui| {
+                        for a in preview::AOVS {
+                            ui.selectable_value(&mut self.view.aov, a.to_string(), a);
+                        }
+                    });
+                ui.end_row();
+                ui.label("Lobes");
+                ui.horizontal(|ui| {
+                    let names = ["R", "TT", "TRT", "G", "BS", "FS"];
+                    for (k, n) in names.iter().enumerate() {
+                        let on = self.view.lobe_on[k];
+                        let r = ui.selectable_label(on, *n).on_hover_text(
+                            "click: mute/unmute · shift-click: solo · double-click: all on",
+                        );
+                        if r.double_clicked() {
+                            self.view.lobe_on = [true; 6];
+                        } else if r.clicked() {
+                            if ui.input(|i| i.modifiers.shift) {
+                                self.view.lobe_on = [false; 6];
+                                self.view.lobe_on[k] = true;
+                            } else {
+                                self.view.lobe_on[k] = !on;
+                            }
+                        }
+                    }
+                });
+                ui.end_row();
+                ui.label("Exposure");
+                ui.add(egui::Slider::new(&mut self.view.exposure_stops, -4.0..=4.0).suffix(" EV"));
+                ui.end_row();
+                ui.label("A/B");
+                ui.horizontal(|ui| {
+                    ui.selectable_value(&mut self.view.compare, CompareMode::Off, "off");
+                    ui.selectable_value(&mut self.view.compare, CompareMode::Pinned, "pinned");
+                    ui.add_enabled_ui(self.view.physical_graph.is_some(), |ui| {
+                        ui.selectable_value(
+                            &mut self.view.compare,
+                            CompareMode::Physical,
+                            "physical",
+                        )
                         .on_hover_text(
                             self.view
                                 .physical_graph
@@ -1168,33 +1300,43 @@ impl EditorApp {
                                 .map(|p| format!("compare against {}", p.display()))
                                 .unwrap_or_else(|| "no physical graph found".into()),
                         );
+                    });
+                    if ui
+                        .button("📌 Pin A")
+                        .on_hover_text("pin the current image as A")
+                        .clicked()
+                    {
+                        self.pinned = self.live.clone();
+                        self.view.compare = CompareMode::Pinned;
+                        self.view_key = None;
+                    }
                 });
-                if ui.button("📌 Pin A").on_hover_text("pin the current image as A").clicked() {
-                    self.pinned = self.live.clone();
-                    self.view.compare = CompareMode::Pinned;
-                    self.view_key = None;
-                }
+                ui.end_row();
             });
-            ui.end_row();
-        });
     }
 
     fn plot_panel(&mut self, ui: &mut Ui) {
         ui.horizontal(|ui| {
             ui.heading("Lobes");
-            ui.add(egui::Slider::new(&mut self.view.theta_i_deg, -80.0..=80.0).text("θi").suffix("°"));
+            ui.selectable_value(&mut self.view.plot, PlotSlot::Azimuthal, "azimuthal");
+            ui.selectable_value(&mut self.view.plot, PlotSlot::Longitudinal, "longitudinal");
         });
-        egui::ScrollArea::vertical().id_salt("plots-scroll").show(ui, |ui| {
-            for slot in [PlotSlot::Azimuthal, PlotSlot::Longitudinal] {
-                if let Some(t) = self.plot_tex.get(&slot) {
-                    let w = ui.available_width().min(360.0);
-                    let s = t.size_vec2();
-                    ui.add(egui::Image::new(t).fit_to_exact_size(egui::vec2(w, w * s.y / s.x)));
-                } else if let Some(e) = self.plot_errors.get(&slot) {
-                    ui.colored_label(ERROR_COLOR, format!("{slot:?} plot: {e}"));
-                }
-            }
-        });
+        ui.add(
+            egui::Slider::new(&mut self.view.theta_i_deg, -80.0..=80.0)
+                .text("θi")
+                .suffix("°"),
+        );
+        let slot = self.view.plot.clone();
+        if let Some(t) = self.plot_tex.get(&slot) {
+            let avail = ui.available_size();
+            let s = t.size_vec2();
+            let k = (avail.x / s.x).min(avail.y / s.y).max(0.1);
+            ui.add(egui::Image::new(t).fit_to_exact_size(s * k));
+        } else if let Some(e) = self.plot_errors.get(&slot) {
+            ui.colored_label(ERROR_COLOR, format!("no plot: {e}"));
+        } else if self.opts.plots {
+            ui.label(RichText::new("plotting…").weak());
+        }
     }
 
     fn canvas_ui(&mut self, ui: &mut Ui) {
@@ -1203,7 +1345,8 @@ impl EditorApp {
             collapsible: Some(true),
             ..SnarlStyle::new()
         };
-        let widget = SnarlWidget::new().id_salt("tress-canvas").style(style);
+        let canvas_id = egui::Id::new("tress-canvas");
+        let widget = SnarlWidget::new().id(canvas_id).style(style);
         let mut viewer = Viewer {
             state: &mut self.state,
             swatches: &self.swatches,
@@ -1211,6 +1354,10 @@ impl EditorApp {
         };
         widget.show(&mut self.canvas.snarl, &mut viewer, ui);
         let actions = std::mem::take(&mut viewer.actions);
+        self.canvas_to_screen = ui
+            .ctx()
+            .layer_transform_to_global(egui::LayerId::new(ui.layer_id().order, canvas_id))
+            .unwrap_or_default();
         // Selection: take the canvas's when it changed there.
         let sel = widget.get_selected_nodes(ui);
         if sel != self.snarl_selection {
@@ -1276,19 +1423,29 @@ impl EditorApp {
                     ui.heading("Unsaved changes");
                     ui.label(format!(
                         "Save the changes to {} first?",
-                        self.state.path.as_ref().map_or("the new material".into(), |p| p.display().to_string())
+                        self.state
+                            .path
+                            .as_ref()
+                            .map_or("the new material".into(), |p| p.display().to_string())
                     ));
                     ui.horizontal(|ui| {
                         if ui.button("Save").clicked() {
                             if self.state.path.is_some() {
                                 if self.file_save() {
                                     self.carry_out(p.clone());
-                                    next = Some(self.dialog.take().filter(|d| matches!(d, Dialog::Error(_))));
+                                    next = Some(
+                                        self.dialog
+                                            .take()
+                                            .filter(|d| matches!(d, Dialog::Error(_))),
+                                    );
                                 } else {
                                     next = Some(self.dialog.clone());
                                 }
                             } else {
-                                next = Some(Some(Dialog::SaveAs(self.suggest_path(), Some(p.clone()))));
+                                next = Some(Some(Dialog::SaveAs(
+                                    self.suggest_path(),
+                                    Some(p.clone()),
+                                )));
                             }
                         }
                         if ui.button("Don't save").clicked() {
@@ -1307,7 +1464,10 @@ impl EditorApp {
                     ui.heading("Recover unsaved changes?");
                     ui.label(format!(
                         "The editor stopped with unsaved changes{}. Take them back?",
-                        r.path.as_ref().map(|p| format!(" to {}", p.display())).unwrap_or_default()
+                        r.path
+                            .as_ref()
+                            .map(|p| format!(" to {}", p.display()))
+                            .unwrap_or_default()
                     ));
                     ui.horizontal(|ui| {
                         if ui.button("Recover").clicked() {
@@ -1381,7 +1541,9 @@ impl EditorApp {
 
 /// Wires a freshly added node to the pin a dropped wire came from (first fitting port).
 fn connect_dropped(state: &mut EditorState, new_id: &str, from: &DroppedFrom) {
-    let Some(t) = state.node_type(new_id) else { return };
+    let Some(t) = state.node_type(new_id) else {
+        return;
+    };
     match from {
         DroppedFrom::Output(src, out) => {
             for i in t.inputs {
@@ -1410,7 +1572,11 @@ fn file_list(ui: &mut Ui, path: &mut String) {
     } else {
         p.parent().map(Path::to_path_buf).unwrap_or_default()
     };
-    let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    let dir = if dir.as_os_str().is_empty() {
+        PathBuf::from(".")
+    } else {
+        dir
+    };
     let mut entries: Vec<(bool, PathBuf)> = std::fs::read_dir(&dir)
         .map(|rd| {
             rd.filter_map(|e| e.ok())
@@ -1420,23 +1586,50 @@ fn file_list(ui: &mut Ui, path: &mut String) {
         })
         .unwrap_or_default();
     entries.sort();
-    egui::ScrollArea::vertical().id_salt("file-list").max_height(240.0).show(ui, |ui| {
-        if let Some(parent) = dir.parent() {
-            if ui.selectable_label(false, "📁 ..").clicked() {
-                *path = format!("{}/", parent.display());
+    egui::ScrollArea::vertical()
+        .id_salt("file-list")
+        .max_height(240.0)
+        .show(ui, |ui| {
+            if let Some(parent) = dir.parent() {
+                if ui.selectable_label(false, "📁 ..").clicked() {
+                    *path = format!("{}/", parent.display());
+                }
             }
-        }
-        for (is_dir, e) in entries.iter().rev().filter(|e| e.0).chain(entries.iter().filter(|e| !e.0)) {
-            let name = e.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            let label = if *is_dir { format!("📁 {name}") } else { name };
-            if ui.selectable_label(e.display().to_string() == *path, label).clicked() {
-                *path = if *is_dir { format!("{}/", e.display()) } else { e.display().to_string() };
+            for (is_dir, e) in entries
+                .iter()
+                .rev()
+                .filter(|e| e.0)
+                .chain(entries.iter().filter(|e| !e.0))
+            {
+                let name = e
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let label = if *is_dir {
+                    format!("📁 {name}")
+                } else {
+                    name
+                };
+                if ui
+                    .selectable_label(e.display().to_string() == *path, label)
+                    .clicked()
+                {
+                    *path = if *is_dir {
+                        format!("{}/", e.display())
+                    } else {
+                        e.display().to_string()
+                    };
+                }
             }
-        }
-    });
+        });
 }
 
-fn set_tex(ctx: &egui::Context, slot: &mut Option<egui::TextureHandle>, name: &str, img: egui::ColorImage) {
+fn set_tex(
+    ctx: &egui::Context,
+    slot: &mut Option<egui::TextureHandle>,
+    name: &str,
+    img: egui::ColorImage,
+) {
     match slot {
         Some(t) => t.set(img, TextureOptions::LINEAR),
         None => *slot = Some(ctx.load_texture(name, img, TextureOptions::LINEAR)),
@@ -1456,10 +1649,15 @@ pub fn save_color_image(img: &egui::ColorImage, out: &Path) -> Result<(), String
     image::DynamicImage::ImageRgba8(buf)
         .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
         .map_err(|e| e.to_string())?;
-    let dir = out.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let tmp = dir.join(format!(
         ".{}.tmp-{}",
-        out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        out.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         std::process::id()
     ));
     std::fs::write(&tmp, &png).map_err(|e| e.to_string())?;

@@ -7,7 +7,7 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use egui_snarl::{NodeId, OutPinId, InPinId, Snarl};
+use egui_snarl::{InPinId, NodeId, OutPinId, Snarl};
 use tress_graph::registry;
 use tress_graph::{Document, InputValue};
 

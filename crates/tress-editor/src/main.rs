@@ -58,7 +58,9 @@ fn parse_size(v: &str) -> Result<[f32; 2], String> {
     let p = |s: &str| -> Result<f32, String> {
         match s.trim().parse::<u32>() {
             Ok(n) if (320..=8192).contains(&n) => Ok(n as f32),
-            _ => Err(format!("--size `{v}`: each side must be a whole number in 320..8192")),
+            _ => Err(format!(
+                "--size `{v}`: each side must be a whole number in 320..8192"
+            )),
         }
     };
     Ok([p(w)?, p(h)?])
@@ -116,7 +118,10 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => match screenshot {
             Some(p) if !p.is_file() => {
-                eprintln!("tress-editor: the screenshot {} was not written", p.display());
+                eprintln!(
+                    "tress-editor: the screenshot {} was not written",
+                    p.display()
+                );
                 ExitCode::from(1)
             }
             _ => ExitCode::SUCCESS,
@@ -155,10 +160,18 @@ mod tests {
 
     #[test]
     fn bad_arguments_are_refused_with_a_reason() {
-        assert!(args(&["--screenshot", "o.png"]).unwrap_err().contains("needs a GRAPH"));
+        assert!(args(&["--screenshot", "o.png"])
+            .unwrap_err()
+            .contains("needs a GRAPH"));
         assert!(args(&["--size", "12x"]).unwrap_err().contains("--size"));
-        assert!(args(&["--size", "100x100"]).unwrap_err().contains("320..8192"));
-        assert!(args(&["--frobnicate"]).unwrap_err().contains("unknown option"));
-        assert!(args(&["a.json", "b.json"]).unwrap_err().contains("more than one"));
+        assert!(args(&["--size", "100x100"])
+            .unwrap_err()
+            .contains("320..8192"));
+        assert!(args(&["--frobnicate"])
+            .unwrap_err()
+            .contains("unknown option"));
+        assert!(args(&["a.json", "b.json"])
+            .unwrap_err()
+            .contains("more than one"));
     }
 }

@@ -159,7 +159,8 @@ impl PlotJob {
             None => None,
         };
         let c = c.as_ref().map(plot_material);
-        let pm = tress_plot::plot(&plot_material(&m), c.as_ref(), &self.opts).map_err(|e| e.to_string())?;
+        let pm = tress_plot::plot(&plot_material(&m), c.as_ref(), &self.opts)
+            .map_err(|e| e.to_string())?;
         Ok(egui::ColorImage::from_rgba_premultiplied(
             [pm.width() as usize, pm.height() as usize],
             pm.data(),
@@ -202,7 +203,11 @@ fn plan(req: &PlotRequest) -> Vec<(PlotSlot, String, PlotJob)> {
     let ckey = req.compare.as_ref().map(material_key).unwrap_or_default();
     for (slot, kind, h) in [
         (PlotSlot::Azimuthal, PlotKind::Azimuthal, req.panel_px[1]),
-        (PlotSlot::Longitudinal, PlotKind::Longitudinal, req.panel_px[1] * 3 / 4),
+        (
+            PlotSlot::Longitudinal,
+            PlotKind::Longitudinal,
+            req.panel_px[1] * 3 / 4,
+        ),
     ] {
         let mut opts = PlotOptions::new(kind, req.panel_px[0], h);
         opts.theta_i_deg = req.theta_i_deg;

@@ -14,7 +14,10 @@ pub fn port_name(t: &PortType) -> String {
 /// crate's own rule. `Err` says why not.
 pub fn compatible(out: &PortType, inp: &PortType) -> Result<(), String> {
     if !inp.accepts_link() {
-        return Err(format!("this input takes {} typed in, not a link", inp.describe()));
+        return Err(format!(
+            "this input takes {} typed in, not a link",
+            inp.describe()
+        ));
     }
     if inp.can_link_from(*out) {
         Ok(())
@@ -54,7 +57,11 @@ fn resolve(doc: &Document, node: &str, output: Option<&str>, depth: usize) -> Op
             }
             _ => false,
         });
-    Some(if colored { PortType::Color } else { PortType::Float })
+    Some(if colored {
+        PortType::Color
+    } else {
+        PortType::Float
+    })
 }
 
 /// The output definition `output` (or the only/first output when `None`) of a node type.
@@ -79,10 +86,16 @@ pub fn check_link(
     to: &str,
     input: &str,
 ) -> Result<(), String> {
-    let kind_of = |id: &str| doc.nodes.iter().find(|n| n.id == id).map(|n| n.kind.clone());
+    let kind_of = |id: &str| {
+        doc.nodes
+            .iter()
+            .find(|n| n.id == id)
+            .map(|n| n.kind.clone())
+    };
     let from_kind = kind_of(from).ok_or_else(|| format!("no node `{from}`"))?;
     let to_kind = kind_of(to).ok_or_else(|| format!("no node `{to}`"))?;
-    let ft = registry::find(&from_kind).ok_or_else(|| format!("unknown node type `{from_kind}`"))?;
+    let ft =
+        registry::find(&from_kind).ok_or_else(|| format!("unknown node type `{from_kind}`"))?;
     let tt = registry::find(&to_kind).ok_or_else(|| format!("unknown node type `{to_kind}`"))?;
     find_output(ft, output).ok_or_else(|| match output {
         Some(o) => format!("`{from_kind}` has no output `{o}`"),

@@ -229,7 +229,12 @@ fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResul
 /// Composites what the viewer shows: one AOV, or beauty rebuilt from the lobes that are
 /// not muted (solo = only that lobe) plus the head and background. `exposure_stops` scales
 /// linearly by 2^stops; output is sRGB-encoded RGBA8.
-pub fn composite(frame: &PreviewFrame, aov: &str, lobe_on: &[bool; 6], exposure_stops: f32) -> egui::ColorImage {
+pub fn composite(
+    frame: &PreviewFrame,
+    aov: &str,
+    lobe_on: &[bool; 6],
+    exposure_stops: f32,
+) -> egui::ColorImage {
     let gain = 2f32.powf(exposure_stops);
     let lobe_index = LOBES.iter().position(|l| *l == aov);
     let all_on = lobe_on.iter().all(|b| *b);
@@ -260,7 +265,11 @@ pub fn composite(frame: &PreviewFrame, aov: &str, lobe_on: &[bool; 6], exposure_
 
 /// sRGB transfer function of a linear value, to 8 bits (clamped).
 pub fn linear_to_srgb8(v: f32) -> u8 {
-    let v = if v.is_finite() { v.clamp(0.0, 1.0) } else { 0.0 };
+    let v = if v.is_finite() {
+        v.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let s = if v <= 0.003_130_8 {
         12.92 * v
     } else {

@@ -26,7 +26,13 @@ pub fn groom(s: &PreviewSettings) -> Groom {
     tress_hair::generate(&p)
 }
 
-fn to_frame(a: &Aovs, generation: u64, pass: u32, final_pass: bool, latency_ms: f64) -> PreviewFrame {
+fn to_frame(
+    a: &Aovs,
+    generation: u64,
+    pass: u32,
+    final_pass: bool,
+    latency_ms: f64,
+) -> PreviewFrame {
     // Beauty = lobes + head + background behind the hair; keep the non-lobe rest so muting
     // lobes still shows the head and the background.
     let n = (a.width * a.height) as usize;
@@ -87,7 +93,13 @@ pub fn render(
         &req.cancel,
         &mut |a, step| {
             let ms = req.submitted.elapsed().as_secs_f64() * 1e3;
-            emit(to_frame(a, req.generation, step.index as u32, step.last, ms));
+            emit(to_frame(
+                a,
+                req.generation,
+                step.index as u32,
+                step.last,
+                ms,
+            ));
         },
     );
     match r {
@@ -95,4 +107,3 @@ pub fn render(
         Err(e) => Err(e.to_string()),
     }
 }
-

@@ -152,7 +152,11 @@ impl EditorState {
             .and_then(|p| p.file_name())
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "untitled".into());
-        format!("{}{} — tress editor", name, if self.is_dirty() { " *" } else { "" })
+        format!(
+            "{}{} — tress editor",
+            name,
+            if self.is_dirty() { " *" } else { "" }
+        )
     }
 
     /// Saves atomically to `path` (temporary file then rename) and remembers it as the file.
@@ -325,8 +329,9 @@ impl EditorState {
         self.edit(&label, None, true, |doc| {
             doc.nodes.retain(|n| !ids.contains(&n.id));
             for n in &mut doc.nodes {
-                n.inputs
-                    .retain(|_, v| !matches!(v, InputValue::Link { from, .. } if ids.contains(from)));
+                n.inputs.retain(
+                    |_, v| !matches!(v, InputValue::Link { from, .. } if ids.contains(from)),
+                );
             }
             for id in ids {
                 remove_position(doc, id);
@@ -415,7 +420,13 @@ impl EditorState {
 
     /// Sets one input to a literal value (or back to its default with `None`). `coalesce`
     /// true merges a drag into one undo step.
-    pub fn set_input(&mut self, node: &str, input: &str, value: Option<InputValue>, coalesce: bool) {
+    pub fn set_input(
+        &mut self,
+        node: &str,
+        input: &str,
+        value: Option<InputValue>,
+        coalesce: bool,
+    ) {
         let key = format!("set:{node}:{input}");
         let label = format!("set {node}.{input}");
         self.edit(&label, coalesce.then_some(key.as_str()), false, |doc| {
@@ -449,11 +460,16 @@ impl EditorState {
             from: from.to_string(),
             output: output.map(str::to_string),
         };
-        self.edit(&format!("connect {from} → {to}.{input}"), None, true, |doc| {
-            if let Some(n) = doc.nodes.iter_mut().find(|n| n.id == to) {
-                n.inputs.insert(input.to_string(), link);
-            }
-        });
+        self.edit(
+            &format!("connect {from} → {to}.{input}"),
+            None,
+            true,
+            |doc| {
+                if let Some(n) = doc.nodes.iter_mut().find(|n| n.id == to) {
+                    n.inputs.insert(input.to_string(), link);
+                }
+            },
+        );
         self.status = format!("Connected {from} → {to}.{input}");
         Ok(())
     }
@@ -486,7 +502,9 @@ impl EditorState {
 
     /// Renames the material.
     pub fn set_name(&mut self, name: &str) {
-        self.edit("rename", Some("rename"), false, |doc| doc.name = name.to_string());
+        self.edit("rename", Some("rename"), false, |doc| {
+            doc.name = name.to_string()
+        });
     }
 
     /// Lays every node out again by link depth (outputs on the right, their inputs in
@@ -498,10 +516,11 @@ impl EditorState {
         let mut placed = Vec::new();
         for n in &self.doc.nodes {
             let d = depth.get(&n.id).copied().unwrap_or(0);
-            let rows = registry::find(&n.kind).map_or(n.inputs.len(), |t| t.inputs.len().max(t.outputs.len()));
+            let rows = registry::find(&n.kind)
+                .map_or(n.inputs.len(), |t| t.inputs.len().max(t.outputs.len()));
             let h = 46.0 + 23.0 * rows as f32;
             let y = next_y.entry(d).or_insert(0.0);
-            placed.push((n.id.clone(), [40.0 + 390.0 * (max_depth - d) as f32, *y]));
+            placed.push((n.id.clone(), [40.0 + 420.0 * (max_depth - d) as f32, *y]));
             *y += h + 24.0;
         }
         // Center each column on the tallest one so wires run short.

@@ -49,7 +49,10 @@ pub struct Viewer<'a> {
     pub actions: Vec<CanvasAction>,
 }
 
-fn node_def<'s>(snarl: &'s Snarl<CanvasNode>, n: NodeId) -> (&'s CanvasNode, Option<&'static registry::NodeType>) {
+fn node_def<'s>(
+    snarl: &'s Snarl<CanvasNode>,
+    n: NodeId,
+) -> (&'s CanvasNode, Option<&'static registry::NodeType>) {
     let c = &snarl[n];
     (c, registry::find(&c.kind))
 }
@@ -114,7 +117,11 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         let any_error = self.state.node_diagnostics(&c.id).next().is_some();
         ui.horizontal(|ui| {
             let title = RichText::new(pretty_kind(&c.kind)).strong();
-            let title = if any_error { title.color(ERROR_COLOR) } else { title };
+            let title = if any_error {
+                title.color(ERROR_COLOR)
+            } else {
+                title
+            };
             let r = ui.label(title);
             if let Some(t) = t {
                 r.on_hover_text(t.doc);
@@ -123,7 +130,8 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
             }
             ui.label(RichText::new(&c.id).weak().small());
             if !errors.is_empty() {
-                ui.colored_label(ERROR_COLOR, "⚠").on_hover_text(errors.join("\n"));
+                ui.colored_label(ERROR_COLOR, "⚠")
+                    .on_hover_text(errors.join("\n"));
             }
         });
     }
@@ -166,13 +174,19 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         let has_errors = self.state.input_diagnostics(&id, &name).next().is_some();
         ui.horizontal(|ui| {
             let label = RichText::new(&name);
-            let label = if has_errors { label.color(ERROR_COLOR) } else { label };
+            let label = if has_errors {
+                label.color(ERROR_COLOR)
+            } else {
+                label
+            };
             let r = ui.label(label);
             if let Some(d) = def {
                 r.on_hover_text(format!("{}\n({})", d.doc, d.ty.describe()));
             }
             match def {
-                Some(d) if !widgets::is_linked(self.state, &id, &name) && d.ty.accepts_literal() => {
+                Some(d)
+                    if !widgets::is_linked(self.state, &id, &name) && d.ty.accepts_literal() =>
+                {
                     ui.spacing_mut().slider_width = 80.0;
                     widgets::input_widget(ui, self.state, &id, d, false);
                 }
@@ -281,8 +295,13 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         for (cat, types) in palette_groups("") {
             ui.menu_button(cat, |ui| {
                 for t in types {
-                    if ui.button(pretty_kind(t.name)).on_hover_text(t.doc).clicked() {
-                        self.actions.push(CanvasAction::Add(t.name.to_string(), [pos.x, pos.y]));
+                    if ui
+                        .button(pretty_kind(t.name))
+                        .on_hover_text(t.doc)
+                        .clicked()
+                    {
+                        self.actions
+                            .push(CanvasAction::Add(t.name.to_string(), [pos.x, pos.y]));
                         ui.close();
                     }
                 }
@@ -290,7 +309,10 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         }
         ui.separator();
         let can_paste = !self.state.clipboard.nodes.is_empty();
-        if ui.add_enabled(can_paste, egui::Button::new("Paste")).clicked() {
+        if ui
+            .add_enabled(can_paste, egui::Button::new("Paste"))
+            .clicked()
+        {
             self.actions.push(CanvasAction::Paste([pos.x, pos.y]));
             ui.close();
         }
@@ -312,7 +334,10 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
             AnyPins::Out(pins) => pins.first().map(|p| {
                 let c = &snarl[p.node];
                 let outs = crate::canvas::output_names(&c.kind);
-                let out = outs.get(p.output).filter(|_| outs.len() > 1).map(|s| s.to_string());
+                let out = outs
+                    .get(p.output)
+                    .filter(|_| outs.len() > 1)
+                    .map(|s| s.to_string());
                 DroppedFrom::Output(c.id.clone(), out)
             }),
             AnyPins::In(pins) => pins.first().and_then(|p| {
@@ -328,7 +353,11 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         for t in registry::node_types() {
             if dropped_wire_fits(self.state, &from, t) {
                 any = true;
-                if ui.button(pretty_kind(t.name)).on_hover_text(t.doc).clicked() {
+                if ui
+                    .button(pretty_kind(t.name))
+                    .on_hover_text(t.doc)
+                    .clicked()
+                {
                     self.actions.push(CanvasAction::AddConnected(
                         t.name.to_string(),
                         [pos.x, pos.y],
@@ -385,14 +414,20 @@ pub fn dropped_wire_fits(state: &EditorState, from: &DroppedFrom, t: &registry::
             let Some(ty) = ports::resolved_output_type(&state.doc, id, out.as_deref()) else {
                 return false;
             };
-            t.inputs.iter().any(|i| ports::compatible(&ty, &i.ty).is_ok())
+            t.inputs
+                .iter()
+                .any(|i| ports::compatible(&ty, &i.ty).is_ok())
         }
         DroppedFrom::Input(id, input) => {
             let Some(def) = state.node_type(id).and_then(|nt| nt.input(input)) else {
                 return false;
             };
             t.outputs.iter().any(|o| {
-                let oty = if o.ty == PortType::Value { PortType::Float } else { o.ty };
+                let oty = if o.ty == PortType::Value {
+                    PortType::Float
+                } else {
+                    o.ty
+                };
                 ports::compatible(&oty, &def.ty).is_ok()
             })
         }

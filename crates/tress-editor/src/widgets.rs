@@ -75,7 +75,10 @@ pub fn input_widget(ui: &mut Ui, state: &mut EditorState, node: &str, def: &Inpu
             }
             if def.ty == PortType::Value
                 && wide
-                && ui.small_button("as number").on_hover_text("use a single number").clicked()
+                && ui
+                    .small_button("as number")
+                    .on_hover_text("use a single number")
+                    .clicked()
             {
                 set(state, Some(InputValue::Float((c[0] + c[1] + c[2]) / 3.0)));
             }
@@ -110,7 +113,10 @@ pub fn input_widget(ui: &mut Ui, state: &mut EditorState, node: &str, def: &Inpu
             }
             if def.ty == PortType::Value
                 && wide
-                && ui.small_button("as color").on_hover_text("use an RGB color").clicked()
+                && ui
+                    .small_button("as color")
+                    .on_hover_text("use an RGB color")
+                    .clicked()
             {
                 set(state, Some(InputValue::Color([v, v, v])));
             }
@@ -169,16 +175,23 @@ pub fn input_widget(ui: &mut Ui, state: &mut EditorState, node: &str, def: &Inpu
 
 /// A linear color: the picker swatch, plus (wide) one number per channel so values beyond 1
 /// (beyond-physical colors) can be typed. Returns the new color when it changed.
-fn color_widget(ui: &mut Ui, node: &str, def: &InputDef, c: [f64; 3], wide: bool) -> Option<[f64; 3]> {
+fn color_widget(
+    ui: &mut Ui,
+    node: &str,
+    def: &InputDef,
+    c: [f64; 3],
+    wide: bool,
+) -> Option<[f64; 3]> {
     let mut changed = None;
     let over = c.iter().any(|v| *v > 1.0);
     let mut f = [c[0] as f32, c[1] as f32, c[2] as f32];
     ui.horizontal(|ui| {
         // The picker works in 0..1; past that it shows the clamped color and leaves the
         // typed values alone until the user picks.
-        let r = ui
-            .color_edit_button_rgb(&mut f)
-            .on_hover_text(format!("{}\nlinear [{:.3}, {:.3}, {:.3}]", def.doc, c[0], c[1], c[2]));
+        let r = ui.color_edit_button_rgb(&mut f).on_hover_text(format!(
+            "{}\nlinear [{:.3}, {:.3}, {:.3}]",
+            def.doc, c[0], c[1], c[2]
+        ));
         if r.changed() {
             changed = Some([f[0] as f64, f[1] as f64, f[2] as f64]);
         }
@@ -201,8 +214,10 @@ fn color_widget(ui: &mut Ui, node: &str, def: &InputDef, c: [f64; 3], wide: bool
             }
             ui.label(def.name);
         } else if over {
-            ui.label(RichText::new(format!("×{:.1}", c.iter().cloned().fold(0.0, f64::max))).small())
-                .on_hover_text("beyond-physical color (channels above 1)");
+            ui.label(
+                RichText::new(format!("×{:.1}", c.iter().cloned().fold(0.0, f64::max))).small(),
+            )
+            .on_hover_text("beyond-physical color (channels above 1)");
         }
     });
     let _ = node;

@@ -10,7 +10,9 @@ use tress_editor::state::{position_of, starter_document, EditorState};
 use tress_graph::InputValue;
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 fn tmpdir(tag: &str) -> PathBuf {
@@ -37,7 +39,11 @@ fn starter_document_compiles_and_has_positions() {
     assert!(s.diagnostics.is_empty(), "{:?}", s.diagnostics);
     assert_eq!(s.doc.nodes.len(), 4);
     for n in &starter_document().nodes {
-        assert!(position_of(&s.doc, &n.id).is_some(), "{} has no position", n.id);
+        assert!(
+            position_of(&s.doc, &n.id).is_some(),
+            "{} has no position",
+            n.id
+        );
     }
     assert!(!s.is_dirty());
 }
@@ -189,7 +195,11 @@ fn canvas_follows_edits_incrementally_and_keeps_node_ids() {
     s.disconnect("out", "tt");
     s.delete_nodes(&set(&["tip"]));
     c.sync(&s);
-    assert_eq!(c.node_id("r"), Some(r_id), "untouched nodes keep their canvas id");
+    assert_eq!(
+        c.node_id("r"),
+        Some(r_id),
+        "untouched nodes keep their canvas id"
+    );
     assert_eq!(c.links(&s.doc), doc_links(&s.doc));
     assert!(c.node_id("tip").is_none());
     // A move on the canvas goes back into the document as one step per drag.
@@ -243,7 +253,11 @@ fn save_writes_the_document_atomically_and_round_trips() {
     s.set_input("r", "intensity", Some(InputValue::Float(0.3)), false);
     assert!(s.save_as(&dir.join("no/such/dir/x.json")).is_err());
     assert!(s.is_dirty());
-    assert_eq!(std::fs::read_to_string(&out).unwrap(), text, "the old file is intact");
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        text,
+        "the old file is intact"
+    );
 }
 
 #[test]
@@ -261,7 +275,10 @@ fn a_bad_file_gives_a_located_error_and_is_not_touched() {
     let before = std::fs::read(&p).unwrap();
     let e = EditorState::open(&p).unwrap_err();
     assert!(e.contains("broken.json"), "{e}");
-    assert!(e.contains("broken.json:5:63"), "a located message (line 5, column 63): {e}");
+    assert!(
+        e.contains("broken.json:5:63"),
+        "a located message (line 5, column 63): {e}"
+    );
     assert_eq!(std::fs::read(&p).unwrap(), before);
 }
 
@@ -278,7 +295,13 @@ fn recent_files_and_recovery_round_trip() {
     let back = Config::load(&dir);
     assert_eq!(back.recent.len(), 10);
     assert_eq!(back.recent[0], PathBuf::from("/tmp/g3.json"));
-    assert_eq!(back.recent.iter().filter(|p| p.ends_with("g3.json")).count(), 1);
+    assert_eq!(
+        back.recent
+            .iter()
+            .filter(|p| p.ends_with("g3.json"))
+            .count(),
+        1
+    );
     // A garbage config file gives defaults, not a crash.
     std::fs::write(dir.join("editor.json"), "{not json").unwrap();
     assert_eq!(Config::load(&dir), Config::default());

@@ -11,7 +11,9 @@ use tress_editor::{AppOptions, EditorApp, EditorState};
 use tress_graph::InputValue;
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 
 fn tmpdir(tag: &str) -> PathBuf {
@@ -67,24 +69,41 @@ fn add_a_node_from_the_palette_and_wire_it() {
     let mut h = harness(EditorApp::new(only_output_doc(), quiet_opts("wire")));
     h.get_by_label("R lobe").click();
     h.run_steps(3);
-    assert!(h.state().state.node("r_lobe").is_some(), "the palette added an R lobe");
+    assert!(
+        h.state().state.node("r_lobe").is_some(),
+        "the palette added an R lobe"
+    );
     assert_eq!(h.state().state.undo_depth(), 1);
     // The node is on the canvas with its inline widgets.
     canvas_label(&h, "lobe");
     canvas_label(&h, "intensity");
-    // Wire it the way the canvas viewer does on a pin-to-pin drag (egui-snarl's pins have no
-    // accessibility node to drag from), then check the canvas shows the wire.
-    h.state_mut().state.connect("r_lobe", None, "out", "r").unwrap();
+    // Wire it the way the canvas viewer does on a pin-to-pin drag (simulated pointer drags
+    // onto egui-snarl's pins did not land in this harness: see the report), then check the
+    // canvas shows the wire.
+    h.state_mut()
+        .state
+        .connect("r_lobe", None, "out", "r")
+        .unwrap();
     h.run_steps(3);
     let s = &h.state().state;
     assert!(s.diagnostics.is_empty(), "{:?}", s.diagnostics);
-    assert_eq!(h.state().canvas.snarl.wires().count(), 1, "the canvas shows the wire");
+    assert_eq!(
+        h.state().canvas.snarl.wires().count(),
+        1,
+        "the canvas shows the wire"
+    );
     h.get_by_label_contains("Connected r_lobe → out.r");
     h.get_by_label("✔ compiles");
     // Undo from the keyboard removes the wire from the document and the canvas.
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run_steps(3);
-    assert!(!h.state().state.node("out").unwrap().inputs.contains_key("r"));
+    assert!(!h
+        .state()
+        .state
+        .node("out")
+        .unwrap()
+        .inputs
+        .contains_key("r"));
     assert_eq!(h.state().canvas.snarl.wires().count(), 0);
 }
 
@@ -93,9 +112,19 @@ fn a_wrong_wire_is_refused_and_the_reason_shown() {
     let mut h = harness(EditorApp::new(only_output_doc(), quiet_opts("refuse")));
     h.get_by_label("R lobe").click();
     h.run_steps(3);
-    assert!(h.state_mut().state.connect("r_lobe", None, "out", "tt").is_err());
+    assert!(h
+        .state_mut()
+        .state
+        .connect("r_lobe", None, "out", "tt")
+        .is_err());
     h.run_steps(3);
-    assert!(!h.state().state.node("out").unwrap().inputs.contains_key("tt"));
+    assert!(!h
+        .state()
+        .state
+        .node("out")
+        .unwrap()
+        .inputs
+        .contains_key("tt"));
     assert_eq!(h.state().canvas.snarl.wires().count(), 0);
     // The status bar says why.
     h.get_by_label_contains("Cannot connect r_lobe → out.tt: it expects a link to a TT lobe node");
@@ -103,7 +132,10 @@ fn a_wrong_wire_is_refused_and_the_reason_shown() {
 
 #[test]
 fn dragging_a_slider_changes_the_parameter_in_one_undo_step() {
-    let mut app = EditorApp::new(EditorState::open(&data("brunette.json")).unwrap(), quiet_opts("slider"));
+    let mut app = EditorApp::new(
+        EditorState::open(&data("brunette.json")).unwrap(),
+        quiet_opts("slider"),
+    );
     app.state.selection = ["r".to_string()].into();
     let mut h = harness(app);
     assert_eq!(float(h.state(), "r", "intensity"), Some(0.8));
@@ -123,8 +155,15 @@ fn dragging_a_slider_changes_the_parameter_in_one_undo_step() {
     h.drop_at(end);
     h.run_steps(2);
     let v = float(h.state(), "r", "intensity").unwrap();
-    assert!(v > 0.5 && v < 0.8 && (v - 0.8).abs() > 1e-6, "intensity after the drag: {v}");
-    assert_eq!(h.state().state.undo_depth(), 1, "the whole drag is one undo step");
+    assert!(
+        v > 0.5 && v < 0.8 && (v - 0.8).abs() > 1e-6,
+        "intensity after the drag: {v}"
+    );
+    assert_eq!(
+        h.state().state.undo_depth(),
+        1,
+        "the whole drag is one undo step"
+    );
     // Undo with the keyboard puts the file's value back.
     h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
     h.run_steps(2);
@@ -188,14 +227,19 @@ fn a_broken_file_opens_as_an_error_message() {
 #[test]
 fn unsaved_changes_are_guarded() {
     let mut app = EditorApp::new(EditorState::new_document(), quiet_opts("guard"));
-    app.state.set_input("r", "intensity", Some(InputValue::Float(0.5)), false);
+    app.state
+        .set_input("r", "intensity", Some(InputValue::Float(0.5)), false);
     let mut h = harness(app);
     h.state_mut().file_new();
     h.run_steps(2);
     h.get_by_label("Unsaved changes");
     h.get_by_label("Cancel").click();
     h.run_steps(2);
-    assert_eq!(float(h.state(), "r", "intensity"), Some(0.5), "cancel keeps the edit");
+    assert_eq!(
+        float(h.state(), "r", "intensity"),
+        Some(0.5),
+        "cancel keeps the edit"
+    );
     h.state_mut().file_new();
     h.run_steps(2);
     h.get_by_label("Don't save").click();
@@ -210,7 +254,8 @@ fn recovery_is_offered_after_a_crash() {
     let dir = opts.config_dir.clone().unwrap();
     {
         let mut app = EditorApp::new(EditorState::new_document(), opts.clone());
-        app.state.set_input("tt", "intensity", Some(InputValue::Float(2.5)), false);
+        app.state
+            .set_input("tt", "intensity", Some(InputValue::Float(2.5)), false);
         app.autosave_now().unwrap();
         // The app "crashes": dropped without a clean quit.
     }
@@ -233,7 +278,10 @@ fn recovery_is_offered_after_a_crash() {
 
 #[test]
 fn snapshot_of_the_editor() {
-    let app = EditorApp::new(EditorState::open(&data("brunette.json")).unwrap(), quiet_opts("snap"));
+    let app = EditorApp::new(
+        EditorState::open(&data("brunette.json")).unwrap(),
+        quiet_opts("snap"),
+    );
     let mut h = harness(app);
     h.run_steps(4);
     h.snapshot("editor_brunette");
@@ -241,7 +289,10 @@ fn snapshot_of_the_editor() {
 
 #[test]
 fn snapshot_of_the_error_dialog() {
-    let mut h = harness(EditorApp::open_or_error(&data("broken.json"), quiet_opts("snap-err")));
+    let mut h = harness(EditorApp::open_or_error(
+        &data("broken.json"),
+        quiet_opts("snap-err"),
+    ));
     h.run_steps(4);
     h.snapshot("editor_bad_file");
 }

@@ -1,0 +1,143 @@
+//! Measures the editor's two interactive budgets without a window:
+//! - the UI frame time (building the whole editor UI in a headless egui context) while the
+//!   preview renders in the background, worst and mean;
+//! - the latency from an edit to the first coarse preview image, and to the final one.
+//!
+//! `cargo run --release -p tress-editor --example measure [GRAPH.json]`
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use tress_editor::preview::{PreviewResult, PreviewSettings, PreviewWorker};
+use tress_editor::{AppOptions, EditorApp, EditorState};
+use tress_graph::InputValue;
+
+fn main() {
+    let graph = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("graphs/brunette.json"));
+    let state = EditorState::open(&graph).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
+    let lobe = state
+        .doc
+        .nodes
+        .iter()
+        .find(|n| n.kind == "r_lobe")
+        .map(|n| n.id.clone())
+        .unwrap_or_else(|| "r".into());
+
+    // 1. Edit → preview latency, straight on the worker (what the UI thread hands over).
+    let mut w = PreviewWorker::start(|| {});
+    let settings = PreviewSettings::default();
+    let base = state.base_dir();
+    let mut doc = state.doc.clone();
+    w.request(&doc, base.clone(), &settings);
+    wait_final(&mut w, Duration::from_secs(120)); // warm: groom and tables built once
+    let mut first = Vec::new();
+    let mut last = Vec::new();
+    for k in 0..8 {
+        let mut s = EditorState::from_document(doc.clone(), None);
+        s.set_input(
+            &lobe,
+            "intensity",
+            Some(InputValue::Float(0.2 + 0.05 * k as f64)),
+            false,
+        );
+        doc = s.doc.clone();
+        w.request(&doc, base.clone(), &settings);
+        let (f, l) = wait_final(&mut w, Duration::from_secs(60));
+        first.push(f);
+        last.push(l);
+    }
+    first.sort_by(f64::total_cmp);
+    last.sort_by(f64::total_cmp);
+    println!(
+        "edit → first coarse image: median {:.1} ms, worst {:.1} ms; → final 256² image: median {:.1} ms, worst {:.1} ms ({} edits)",
+        first[first.len() / 2],
+        first[first.len() - 1],
+        last[last.len() / 2],
+        last[last.len() - 1],
+        first.len()
+    );
+    drop(w);
+
+    // 2. UI frames while the preview renders: an edit every frame (a slider drag).
+    let opts = AppOptions {
+        config_dir: None,
+        offer_recovery: false,
+        ..AppOptions::default()
+    };
+    let mut app = EditorApp::new(EditorState::open(&graph).unwrap(), opts);
+    let ctx = egui::Context::default();
+    let mut frame = |app: &mut EditorApp, t: f64| {
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(1280.0, 800.0),
+            )),
+            time: Some(t),
+            ..Default::default()
+        };
+        let t0 = Instant::now();
+        let out = ctx.run_ui(input, |ui| app.ui(ui));
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        out.drop_without_applying_deltas();
+        ms
+    };
+    let start = Instant::now();
+    for i in 0..5 {
+        frame(&mut app, i as f64 / 60.0); // first frames lay out fonts and panels
+    }
+    let mut times = Vec::new();
+    let mut rendering_frames = 0;
+    for i in 0..240 {
+        if i % 4 == 0 {
+            let v = 0.2 + 0.002 * i as f64;
+            app.state
+                .set_input(&lobe, "intensity", Some(InputValue::Float(v)), true);
+        }
+        let ms = frame(&mut app, start.elapsed().as_secs_f64());
+        if !app.preview_settled() {
+            rendering_frames += 1;
+        }
+        times.push(ms);
+        std::thread::sleep(Duration::from_millis(8));
+    }
+    times.sort_by(f64::total_cmp);
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
+    println!(
+        "UI frame while the preview renders: worst {:.2} ms, p99 {:.2} ms, mean {:.2} ms ({} frames, {} with a render in flight)",
+        times[times.len() - 1],
+        times[times.len() * 99 / 100],
+        mean,
+        times.len(),
+        rendering_frames
+    );
+}
+
+/// Waits for the final image of the newest request; returns (first image ms, final ms).
+fn wait_final(w: &mut PreviewWorker, timeout: Duration) -> (f64, f64) {
+    let t0 = Instant::now();
+    let gen = w.generation();
+    let mut first = None;
+    while t0.elapsed() < timeout {
+        match w.poll() {
+            Some(PreviewResult::Frame(f)) if f.generation == gen => {
+                first.get_or_insert(f.latency_ms);
+                if f.final_pass {
+                    return (first.unwrap_or(f.latency_ms), f.latency_ms);
+                }
+            }
+            Some(PreviewResult::Error { message, .. }) => {
+                eprintln!("preview error: {message}");
+                std::process::exit(1);
+            }
+            _ => std::thread::sleep(Duration::from_micros(300)),
+        }
+    }
+    eprintln!("preview did not finish within {timeout:?}");
+    std::process::exit(1);
+}
