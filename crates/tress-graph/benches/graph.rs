@@ -84,6 +84,20 @@ fn benches(c: &mut Criterion) {
         })
     });
 
+    // The renderer's path: strand values once per strand (16 points each here), then only
+    // the per-point part per point.
+    let mut strand = varying.strand_values(&ctxs[0]);
+    c.bench_function("material_at_with_varying_10_maps", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let ctx = black_box(&ctxs[i]);
+            if i & 15 == 0 {
+                strand = varying.strand_values(ctx);
+            }
+            varying.material_at_with(&strand, ctx)
+        })
+    });
+
     let blonde_text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../graphs/blonde.json"),
     )

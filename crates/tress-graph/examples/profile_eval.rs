@@ -38,17 +38,26 @@ fn contexts() -> Vec<ShadingContext> {
 }
 
 fn main() {
-    let n: usize = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(100_000);
+    let mut args = std::env::args().skip(1);
+    let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(100_000);
+    // `split`: the renderer's path, strand values once per strand (16 points each here).
+    let split = args.next().is_some_and(|a| a == "split");
     let c = compile(&load_str(VARYING, "profile").unwrap(), Path::new(".")).unwrap();
     eprint!("{}", c.summary());
     let ctxs = contexts();
     let mut acc = 0.0f32;
+    let mut strand = c.strand_values(&ctxs[0]);
     for k in 0..n {
-        if let tress_shading::material::Material::Afc(m) = c.material_at(black_box(&ctxs[k & 1023]))
-        {
+        let ctx = black_box(&ctxs[k & 1023]);
+        let m = if split {
+            if k & 15 == 0 {
+                strand = c.strand_values(ctx);
+            }
+            c.material_at_with(&strand, ctx)
+        } else {
+            c.material_at(ctx)
+        };
+        if let tress_shading::material::Material::Afc(m) = m {
             acc += m.single.tt.color.x;
         }
     }

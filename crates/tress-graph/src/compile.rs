@@ -5,6 +5,12 @@
 //! file (every register is an RGB triple; floats are stored splatted) followed by a list of
 //! patches writing registers into fields of a copy of the template. Per shading point that is
 //! one match per op and per patch: no allocation, no hash lookup, no dynamic dispatch.
+//!
+//! The program is also split in a per-strand part (ops and patches that read only the strand
+//! id and root UV) and a per-point part. A renderer that shades many points of one strand may
+//! call [`CompiledMaterial::strand_values`] once per strand and
+//! [`CompiledMaterial::material_at_with`] per point (bit-identical to `material_at`, which
+//! stays the simple entry point); the values must come from the same compiled material.
 
 use crate::diag::{Diagnostic, Diagnostics};
 use crate::doc::{Document, InputValue, NodeDoc};
@@ -698,6 +704,8 @@ struct Patch {
     lo: f32,
     hi: f32,
     fallback: Vec3A,
+    /// The value varies along the strand (else it is fixed per strand).
+    per_point: bool,
 }
 
 impl Patch {
@@ -804,6 +812,71 @@ const SIZE_CLASSES: [usize; 7] = [16, 32, 64, 128, 256, 512, 1024];
 /// Registers of the compile-time file (constants and folded values included).
 const MAX_COMPILE_REGS: usize = 4096;
 
+/// Ops to run and patches to apply: the whole program, or its per-strand or per-point part.
+#[derive(Clone, Debug, Default)]
+struct Plan {
+    ops: Vec<Op>,
+    /// Patches lowered for an AFC template (empty for a physical one).
+    afc: AfcPatches,
+    /// Patches of a physical template (written through [`write_field`]).
+    physical: Vec<Patch>,
+}
+
+impl Plan {
+    /// The ops and patches whose per-point flag passes `keep`, in program order (a per-strand
+    /// op never reads a per-point value, so running the per-strand part first is exact).
+    fn select(
+        ops: &[Op],
+        op_per_point: &[bool],
+        patches: &[Patch],
+        afc: bool,
+        keep: impl Fn(bool) -> bool,
+    ) -> Plan {
+        let ops = ops
+            .iter()
+            .zip(op_per_point)
+            .filter(|(_, &pp)| keep(pp))
+            .map(|(o, _)| o.clone())
+            .collect();
+        let patches: Vec<Patch> = patches
+            .iter()
+            .filter(|p| keep(p.per_point))
+            .copied()
+            .collect();
+        if afc {
+            Plan {
+                ops,
+                afc: AfcPatches::lower(&patches),
+                physical: Vec::new(),
+            }
+        } else {
+            Plan {
+                ops,
+                afc: AfcPatches::default(),
+                physical: patches,
+            }
+        }
+    }
+}
+
+/// The per-strand part of a material's evaluation, from [`CompiledMaterial::strand_values`]:
+/// the template with every per-strand input written in, and the program's registers after its
+/// per-strand ops ran. Valid for every point of one strand (same strand id and root UV).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StrandValues {
+    material: Material,
+    regs: Vec<Vec3A>,
+}
+
+impl StrandValues {
+    /// The material with its per-strand inputs written in (per-point inputs still hold the
+    /// template's values): the whole material when [`CompiledMaterial::variation`] is not
+    /// `PerPoint`.
+    pub fn material(&self) -> &Material {
+        &self.material
+    }
+}
+
 /// A compiled material graph: a constant-folded template and the per-point program.
 #[derive(Clone, Debug)]
 pub struct CompiledMaterial {
@@ -811,8 +884,12 @@ pub struct CompiledMaterial {
     template: Material,
     ops: Vec<Op>,
     patches: Vec<Patch>,
-    /// `patches` lowered for an AFC template (empty for a physical one).
-    afc_patches: AfcPatches,
+    /// The whole program, lowered for the template's kind.
+    full: Plan,
+    /// The part of the program that is fixed per strand.
+    strand: Plan,
+    /// The part that varies along the strand.
+    point: Plan,
     /// With linked coupling the multiple-scattering lobes mirror the single set per point.
     mirror_lobes: bool,
     textures: Vec<Arc<Texture>>,
@@ -843,41 +920,119 @@ impl CompiledMaterial {
     #[inline(never)]
     fn varying_material_at(&self, ctx: &ShadingContext) -> Material {
         let mut m = self.template;
-        // Fixed-size register files live on the stack and start as one copy of `init`.
-        match self.init.len() {
-            16 => self.eval_fixed::<16>(ctx, &mut m),
-            32 => self.eval_fixed::<32>(ctx, &mut m),
-            64 => self.eval_fixed::<64>(ctx, &mut m),
-            128 => self.eval_fixed::<128>(ctx, &mut m),
-            256 => self.eval_fixed::<256>(ctx, &mut m),
-            512 => self.eval_fixed::<512>(ctx, &mut m),
-            _ => self.eval_fixed::<1024>(ctx, &mut m),
-        }
+        self.eval(&self.full, &self.init, ctx, &mut m);
         m
     }
 
+    /// The per-strand part of the evaluation for the strand of `ctx` (its `strand` and
+    /// `root_uv`; `t` and `position` are not read). A renderer shading many points of one
+    /// strand calls this once per strand and [`CompiledMaterial::material_at_with`] per
+    /// point, which runs only the per-point ops (bit-identical to `material_at`).
+    pub fn strand_values(&self, ctx: &ShadingContext) -> StrandValues {
+        let mut material = self.template;
+        let mut regs = self.init.clone();
+        if !self.is_constant() {
+            macro_rules! run_strand {
+                ($n:literal) => {
+                    if let Ok(r) = <&mut [Vec3A; $n]>::try_from(&mut regs[..]) {
+                        self.eval_into(&self.strand, ctx, r, &mut material);
+                    }
+                };
+            }
+            match regs.len() {
+                16 => run_strand!(16),
+                32 => run_strand!(32),
+                64 => run_strand!(64),
+                128 => run_strand!(128),
+                256 => run_strand!(256),
+                512 => run_strand!(512),
+                _ => run_strand!(1024),
+            }
+            self.mirror(&mut material);
+        }
+        StrandValues { material, regs }
+    }
+
+    /// The material at a shading point of the strand `strand` was computed for
+    /// ([`CompiledMaterial::strand_values`] with the same strand id and root UV): only the
+    /// per-point ops and patches run. Values from another material (a register file of a
+    /// different size) fall back to [`CompiledMaterial::material_at`].
+    #[inline]
+    pub fn material_at_with(&self, strand: &StrandValues, ctx: &ShadingContext) -> Material {
+        if self.is_constant() {
+            return self.template;
+        }
+        if strand.regs.len() != self.init.len() {
+            return self.material_at(ctx);
+        }
+        self.point_material_at(strand, ctx)
+    }
+
+    #[inline(never)]
+    fn point_material_at(&self, strand: &StrandValues, ctx: &ShadingContext) -> Material {
+        let mut m = strand.material;
+        self.eval(&self.point, &strand.regs, ctx, &mut m);
+        m
+    }
+
+    /// Runs `plan` on a stack copy of `start` (registers, `init.len()` of them) into `m`.
     #[inline(always)]
-    fn eval_fixed<const N: usize>(&self, ctx: &ShadingContext, m: &mut Material) {
-        // `init` has exactly N entries (compile pads it), so this is one copy.
-        let mut regs: [Vec3A; N] =
-            <[Vec3A; N]>::try_from(&self.init[..]).unwrap_or([Vec3A::ZERO; N]);
-        self.eval_into(ctx, &mut regs, m);
+    fn eval(&self, plan: &Plan, start: &[Vec3A], ctx: &ShadingContext, m: &mut Material) {
+        // Fixed-size register files live on the stack and start as one copy of `start`.
+        match start.len() {
+            16 => self.eval_fixed::<16>(plan, start, ctx, m),
+            32 => self.eval_fixed::<32>(plan, start, ctx, m),
+            64 => self.eval_fixed::<64>(plan, start, ctx, m),
+            128 => self.eval_fixed::<128>(plan, start, ctx, m),
+            256 => self.eval_fixed::<256>(plan, start, ctx, m),
+            512 => self.eval_fixed::<512>(plan, start, ctx, m),
+            _ => self.eval_fixed::<1024>(plan, start, ctx, m),
+        }
+        self.mirror(m);
+    }
+
+    /// With linked coupling, copies the single-scattering lobes to the multiple set.
+    #[inline(always)]
+    fn mirror(&self, m: &mut Material) {
+        if self.mirror_lobes {
+            if let Material::Afc(AfcMaterial {
+                single,
+                multiple: Some(mp),
+            }) = m
+            {
+                mp.lobes = *single;
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn eval_fixed<const N: usize>(
+        &self,
+        plan: &Plan,
+        start: &[Vec3A],
+        ctx: &ShadingContext,
+        m: &mut Material,
+    ) {
+        // `start` has exactly N entries (compile pads `init`), so this is one copy.
+        let mut regs: [Vec3A; N] = <[Vec3A; N]>::try_from(start).unwrap_or([Vec3A::ZERO; N]);
+        self.eval_into(plan, ctx, &mut regs, m);
     }
 
     #[inline(always)]
     fn eval_into<const N: usize>(
         &self,
+        plan: &Plan,
         ctx: &ShadingContext,
         regs: &mut [Vec3A; N],
         m: &mut Material,
     ) {
-        for op in &self.ops {
+        for op in &plan.ops {
             run(op, regs, ctx, &self.textures);
         }
         // Match the material once, then each patch is one jump to its field.
         match m {
             Material::Afc(a) => {
-                let lp = &self.afc_patches;
+                let lp = &plan.afc;
                 for p in &lp.single {
                     write_slot(&mut a.single, p.target, p.value(regs));
                 }
@@ -889,14 +1044,9 @@ impl CompiledMaterial {
                         write_dual(mp, p.target, p.value(regs));
                     }
                 }
-                if self.mirror_lobes {
-                    if let Some(mp) = &mut a.multiple {
-                        mp.lobes = a.single;
-                    }
-                }
             }
             Material::Physical { .. } => {
-                for p in &self.patches {
+                for p in &plan.physical {
                     write_field(m, p.field, p.value(regs));
                 }
             }
@@ -1035,6 +1185,8 @@ struct Compiler<'a, 'd> {
     /// Per node: the Src of each output (None: not yet compiled or not a map).
     outs: Vec<Option<Vec<(Src, u8)>>>,
     ops: Vec<Op>,
+    /// Per op of `ops`: whether it depends on the position along the strand.
+    op_per_point: Vec<bool>,
     /// The register file at compile time: constants, folded values and outputs.
     init: Box<[Vec3A; MAX_COMPILE_REGS]>,
     /// Registers allocated in `init`.
@@ -1056,6 +1208,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
             an,
             outs: vec![None; n],
             ops: Vec::new(),
+            op_per_point: Vec::new(),
             init: Box::new([Vec3A::ZERO; MAX_COMPILE_REGS]),
             n_regs: 0,
             overflow: false,
@@ -1295,6 +1448,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 .collect();
         }
         self.ops.push(op);
+        self.op_per_point.push(deps & DEP_POINT != 0);
         (0..n_out)
             .map(|k| (Src::Reg(base + k as u16), deps))
             .collect()
@@ -1326,6 +1480,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
                     lo: lo as f32,
                     hi: hi as f32,
                     fallback: default_vec(def).into(),
+                    per_point: deps & DEP_POINT != 0,
                 });
                 self.inputs.push(MaterialInput {
                     field: label.to_string(),
@@ -1546,14 +1701,18 @@ impl<'a, 'd> Compiler<'a, 'd> {
             ))
             .into());
         }
+        let afc = matches!(m, Material::Afc(_));
+        let plan = |keep: fn(bool) -> bool| {
+            Plan::select(&self.ops, &self.op_per_point, &self.patches, afc, keep)
+        };
+        let (full, strand, point) = (plan(|_| true), plan(|pp| !pp), plan(|pp| pp));
         Ok(CompiledMaterial {
             name: self.an.doc.name.clone(),
             template: m,
             ops: self.ops,
-            afc_patches: match m {
-                Material::Afc(_) => AfcPatches::lower(&self.patches),
-                Material::Physical { .. } => AfcPatches::default(),
-            },
+            full,
+            strand,
+            point,
             patches: self.patches,
             mirror_lobes,
             textures: self.textures,
@@ -1630,6 +1789,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
                     lo: 0.0,
                     hi: f32::INFINITY,
                     fallback: PhysicalParams::default().sigma_a.into(),
+                    per_point: deps & DEP_POINT != 0,
                 });
                 self.inputs.push(MaterialInput {
                     field: label,
