@@ -911,17 +911,17 @@ impl CompiledMaterial {
     /// The material at a shading point: the template with the varying inputs written in.
     #[inline]
     pub fn material_at(&self, ctx: &ShadingContext) -> Material {
-        if self.is_constant() {
-            return self.template;
+        let mut m = self.template;
+        if !self.is_constant() {
+            // The copy stays in the caller's result slot; the program patches it in place.
+            self.varying_onto(ctx, &mut m);
         }
-        self.varying_material_at(ctx)
+        m
     }
 
     #[inline(never)]
-    fn varying_material_at(&self, ctx: &ShadingContext) -> Material {
-        let mut m = self.template;
-        self.eval(&self.full, &self.init, ctx, &mut m);
-        m
+    fn varying_onto(&self, ctx: &ShadingContext, m: &mut Material) {
+        self.eval(&self.full, &self.init, ctx, m);
     }
 
     /// The per-strand part of the evaluation for the strand of `ctx` (its `strand` and
@@ -965,14 +965,14 @@ impl CompiledMaterial {
         if strand.regs.len() != self.init.len() {
             return self.material_at(ctx);
         }
-        self.point_material_at(strand, ctx)
+        let mut m = strand.material;
+        self.point_onto(strand, ctx, &mut m);
+        m
     }
 
     #[inline(never)]
-    fn point_material_at(&self, strand: &StrandValues, ctx: &ShadingContext) -> Material {
-        let mut m = strand.material;
-        self.eval(&self.point, &strand.regs, ctx, &mut m);
-        m
+    fn point_onto(&self, strand: &StrandValues, ctx: &ShadingContext, m: &mut Material) {
+        self.eval(&self.point, &strand.regs, ctx, m);
     }
 
     /// Runs `plan` on a stack copy of `start` (registers, `init.len()` of them) into `m`.
