@@ -72,7 +72,7 @@ fn main() {
     };
     let mut app = EditorApp::new(EditorState::open(&graph).unwrap(), opts);
     let ctx = egui::Context::default();
-    let mut frame = |app: &mut EditorApp, t: f64| {
+    let frame = |app: &mut EditorApp, t: f64| {
         let input = egui::RawInput {
             screen_rect: Some(egui::Rect::from_min_size(
                 egui::Pos2::ZERO,

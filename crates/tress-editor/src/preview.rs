@@ -246,9 +246,9 @@ pub fn composite(
             None if all_on => frame.beauty[i],
             None => {
                 let mut s = frame.rest[i];
-                for k in 0..6 {
-                    if lobe_on[k] {
-                        s += frame.lobes[k][i];
+                for (on, lobe) in lobe_on.iter().zip(&frame.lobes) {
+                    if *on {
+                        s += lobe[i];
                     }
                 }
                 s

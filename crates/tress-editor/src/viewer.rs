@@ -49,10 +49,10 @@ pub struct Viewer<'a> {
     pub actions: Vec<CanvasAction>,
 }
 
-fn node_def<'s>(
-    snarl: &'s Snarl<CanvasNode>,
+fn node_def(
+    snarl: &Snarl<CanvasNode>,
     n: NodeId,
-) -> (&'s CanvasNode, Option<&'static registry::NodeType>) {
+) -> (&CanvasNode, Option<&'static registry::NodeType>) {
     let c = &snarl[n];
     (c, registry::find(&c.kind))
 }
