@@ -25,6 +25,8 @@ use std::sync::Arc;
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{AfcMaterial, MultipleParams};
 use tress_shading::energy::Normalization;
+use tress_shading::hash::mix64;
+#[cfg(test)]
 use tress_shading::hash::unit_random;
 use tress_shading::material::Material;
 use tress_shading::physical::{
@@ -122,7 +124,8 @@ enum Op {
     },
     StrandRandom {
         dst: u16,
-        seed: u32,
+        /// [`stream_key`] of the node's seed.
+        key: u64,
         min: R,
         max: R,
         cmin: R,
@@ -173,7 +176,9 @@ enum Op {
     },
     GlintNoise {
         dst: u16,
-        seed: u32,
+        /// [`stream_key`]s of the node's seed for the angle and the intensity streams.
+        key_angle: u64,
+        key_intensity: u64,
         amin: R,
         amax: R,
         intensity: R,
@@ -206,6 +211,19 @@ fn fast_floor(x: f32) -> f32 {
     } else {
         t
     }
+}
+
+/// The strand-independent part of [`unit_random`]'s key, fixed per op at compile time:
+/// `(seed << 32 | strand) ^ mix64(stream)` equals `stream_key(seed, stream) ^ strand`
+/// because the strand fills only the low 32 bits the seed leaves zero.
+fn stream_key(seed: u32, stream: u32) -> u64 {
+    (u64::from(seed) << 32) ^ mix64(u64::from(stream))
+}
+
+/// [`unit_random`] from a [`stream_key`]: the same bits, one mix per call.
+#[inline(always)]
+fn keyed_random(key: u64, strand: u32) -> f32 {
+    (mix64(key ^ u64::from(strand)) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
 }
 
 #[inline(always)]
@@ -338,13 +356,13 @@ fn run<const N: usize>(
         }
         Op::StrandRandom {
             dst,
-            seed,
+            key,
             min,
             max,
             cmin,
             cmax,
         } => {
-            let u = splat(unit_random(ctx.strand, seed, STREAM_STRAND_RANDOM));
+            let u = splat(keyed_random(key, ctx.strand));
             put(regs, dst, 0, lerp(min.get(regs), max.get(regs), u));
             put(regs, dst, 1, lerp(cmin.get(regs), cmax.get(regs), u));
         }
@@ -432,17 +450,18 @@ fn run<const N: usize>(
         }
         Op::GlintNoise {
             dst,
-            seed,
+            key_angle,
+            key_intensity,
             amin,
             amax,
             intensity,
             jitter,
         } => {
             let (lo, hi) = (amin.get(regs).x, amax.get(regs).x);
-            let u = unit_random(ctx.strand, seed, STREAM_GLINT_ANGLE);
+            let u = keyed_random(key_angle, ctx.strand);
             let a = lo + (hi - lo) * u;
             let a = fast_floor(a / GLINT_ANGLE_STEP_DEG + 0.5) * GLINT_ANGLE_STEP_DEG;
-            let k = unit_random(ctx.strand, seed, STREAM_GLINT_INTENSITY);
+            let k = keyed_random(key_intensity, ctx.strand);
             let j = jitter.get(regs).x;
             put(regs, dst, 0, splat(a));
             put(
@@ -1314,7 +1333,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 deps |= DEP_STRAND;
                 Op::StrandRandom {
                     dst,
-                    seed: self.uint_input(i, "seed"),
+                    key: stream_key(self.uint_input(i, "seed"), STREAM_STRAND_RANDOM),
                     min: get!(self, "min"),
                     max: get!(self, "max"),
                     cmin: get!(self, "color_min"),
@@ -1379,9 +1398,11 @@ impl<'a, 'd> Compiler<'a, 'd> {
             },
             "glint_noise" => {
                 deps |= DEP_STRAND;
+                let seed = self.uint_input(i, "seed");
                 Op::GlintNoise {
                     dst,
-                    seed: self.uint_input(i, "seed"),
+                    key_angle: stream_key(seed, STREAM_GLINT_ANGLE),
+                    key_intensity: stream_key(seed, STREAM_GLINT_INTENSITY),
                     amin: get!(self, "angle_min"),
                     amax: get!(self, "angle_max"),
                     intensity: get!(self, "intensity"),
@@ -1961,6 +1982,25 @@ mod tests {
             (g - Vec3::new(0.0, 1.0, 0.0)).abs().max_element() < 1e-5,
             "{g}"
         );
+    }
+
+    #[test]
+    fn keyed_random_is_unit_random() {
+        for seed in [0, 1, 3, 11, 0xffff_ffff] {
+            for stream in [
+                STREAM_STRAND_RANDOM,
+                STREAM_GLINT_ANGLE,
+                STREAM_GLINT_INTENSITY,
+            ] {
+                let key = stream_key(seed, stream);
+                for strand in [0, 1, 2, 77, 1 << 20, 0xdead_beef, u32::MAX] {
+                    assert_eq!(
+                        keyed_random(key, strand).to_bits(),
+                        unit_random(strand, seed, stream).to_bits()
+                    );
+                }
+            }
+        }
     }
 
     #[test]
