@@ -31,7 +31,7 @@ pub struct PreviewSettings {
     pub style: String,
     /// Strands in the preview groom.
     pub strands: usize,
-    /// Camera orbit around the head, degrees.
+    /// Camera-and-lights orbit around the head, degrees (150 looks at the hair, 0 at the face).
     pub orbit_deg: f32,
     /// Preview image side, pixels.
     pub size: u32,
@@ -41,9 +41,9 @@ impl Default for PreviewSettings {
     fn default() -> Self {
         PreviewSettings {
             light_preset: "three_point".into(),
-            style: "wavy".into(),
+            style: "straight".into(),
             strands: 10_000,
-            orbit_deg: 0.0,
+            orbit_deg: 150.0,
             size: 256,
         }
     }

@@ -73,10 +73,11 @@ pub fn render(
     if req.cancel.load(Ordering::Relaxed) {
         return Ok(());
     }
-    let bounds = groom.strands.bounds();
-    let mut scene = Scene::framed(bounds, &req.settings.light_preset, groom.head)
-        .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?;
-    scene.camera = scene.camera.orbit(req.settings.orbit_deg);
+    let bounds = tress_render::framing_bounds(&groom.strands, groom.head.as_ref());
+    let scene = Scene::framed(bounds, &req.settings.light_preset, groom.head)
+        .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?
+        // Camera and lights turn together, so a preset keeps its look from every side.
+        .orbit_rig(req.settings.orbit_deg);
     let settings = RenderSettings {
         width: req.settings.size,
         height: req.settings.size,

@@ -10,6 +10,12 @@ use tress_editor::app::Dialog;
 use tress_editor::{AppOptions, EditorApp, EditorState};
 use tress_graph::InputValue;
 
+/// A test file by its path relative to the crate (cargo runs tests there), for snapshots: the
+/// absolute checkout path must not appear in an image.
+fn rel_data(name: &str) -> PathBuf {
+    Path::new("tests/data").join(name)
+}
+
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
@@ -279,7 +285,7 @@ fn recovery_is_offered_after_a_crash() {
 #[test]
 fn snapshot_of_the_editor() {
     let app = EditorApp::new(
-        EditorState::open(&data("brunette.json")).unwrap(),
+        EditorState::open(&rel_data("brunette.json")).unwrap(),
         quiet_opts("snap"),
     );
     let mut h = harness(app);
@@ -290,7 +296,7 @@ fn snapshot_of_the_editor() {
 #[test]
 fn snapshot_of_the_error_dialog() {
     let mut h = harness(EditorApp::open_or_error(
-        &data("broken.json"),
+        &rel_data("broken.json"),
         quiet_opts("snap-err"),
     ));
     h.run_steps(4);
