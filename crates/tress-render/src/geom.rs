@@ -99,26 +99,7 @@ impl<'a> Hair<'a> {
 /// The nearest hit distance of the ray `o + t d` (t > 0) with the ellipsoid, if any.
 #[inline]
 pub(crate) fn ray_ellipsoid(e: &Ellipsoid, o: Vec3, d: Vec3) -> Option<f32> {
-    let inv = e.radii.recip();
-    let oo = (o - e.center) * inv;
-    let dd = d * inv;
-    let a = dd.dot(dd);
-    let b = oo.dot(dd);
-    let c = oo.dot(oo) - 1.0;
-    let disc = b * b - a * c;
-    if disc < 0.0 {
-        return None;
-    }
-    let sq = disc.sqrt();
-    let t0 = (-b - sq) / a;
-    let t1 = (-b + sq) / a;
-    if t0 > 0.0 {
-        Some(t0)
-    } else if t1 > 0.0 {
-        Some(t1)
-    } else {
-        None
-    }
+    e.ray_intersect(o, d)
 }
 
 /// Outward unit normal of the ellipsoid at a surface point.

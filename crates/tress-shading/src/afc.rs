@@ -182,6 +182,13 @@ pub struct AfcLobesSpec {
 }
 
 impl AfcLobesSpec {
+    /// The parameter set a file describes: these lobes over model.md's defaults, with `seed`.
+    pub fn resolve(&self, seed: u32) -> AfcParams {
+        let mut p = self.apply(&AfcParams::default());
+        p.seed = seed;
+        p
+    }
+
     /// The lobes of `base` with the given fields replaced.
     pub fn apply(&self, base: &AfcParams) -> AfcParams {
         AfcParams {
@@ -219,9 +226,7 @@ impl From<AfcParamsSpec> for AfcParams {
             trt: s.trt,
             glints: s.glints,
         };
-        let mut p = lobes.apply(&AfcParams::default());
-        p.seed = s.seed;
-        p
+        lobes.resolve(s.seed)
     }
 }
 

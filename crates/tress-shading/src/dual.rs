@@ -190,8 +190,7 @@ impl From<AfcMaterialSpec> for AfcMaterial {
             trt: s.trt,
             glints: s.glints,
         };
-        let mut single = lobes.apply(&AfcParams::default());
-        single.seed = s.seed;
+        let single = lobes.resolve(s.seed);
         let multiple = s.multiple.map(|m| {
             let d = MultipleParams::default();
             MultipleParams {
