@@ -49,7 +49,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
             params
                 .validate()
                 .map_err(|e| CliError::new(format!("{}: {e}", path.display())))?;
-            physical_rows(&params, &rows, args, &mut out);
+            physical_rows(&params, &rows, args, &cache, &mut out);
         }
         Model::Afc(path) => {
             let material: AfcMaterial = json_params::load(path)?;
@@ -82,7 +82,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
                 match compiled.material_at(&context(row)) {
                     Material::Afc(m) => afc_row(&m, row, args, &cache, &mut out),
                     Material::Physical { params, multiple } => {
-                        physical_row(&params, multiple.as_ref(), row, args, &mut out)
+                        physical_row(&params, multiple.as_ref(), row, args, &cache, &mut out)
                     }
                 }
             }
@@ -168,10 +168,16 @@ fn afc_row(m: &AfcMaterial, row: &DirRow, args: &EvalArgs, cache: &TableCache, o
     out.push('\n');
 }
 
-fn physical_rows(params: &PhysicalParams, rows: &[DirRow], args: &EvalArgs, out: &mut String) {
+fn physical_rows(
+    params: &PhysicalParams,
+    rows: &[DirRow],
+    args: &EvalArgs,
+    cache: &TableCache,
+    out: &mut String,
+) {
     out.push_str(&physical_header(args));
     for row in rows {
-        physical_row(params, None, row, args, out);
+        physical_row(params, None, row, args, cache, out);
     }
 }
 
@@ -181,10 +187,12 @@ fn physical_row(
     multiple: Option<&MultipleParams>,
     row: &DirRow,
     args: &EvalArgs,
+    cache: &TableCache,
     out: &mut String,
 ) {
     let (lobes, back, forward) = if args.multiple {
-        let dual = PhysicalDual::new(params, &multiple.copied().unwrap_or_default());
+        // The cache keys the h-averaged tables by parameters: built once, not once per row.
+        let dual = PhysicalDual::with_cache(params, &multiple.copied().unwrap_or_default(), cache);
         let theta_i = row.wi.x.clamp(-1.0, 1.0).asin();
         let fs = dual.forward_from_hair_count(theta_i, row.hairs_in_front);
         let s = dual.eval(row.wo, row.wi, row.h, &fs);

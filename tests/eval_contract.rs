@@ -171,3 +171,31 @@ fn multiple_lobe_parts_add_up_to_p() {
         }
     }
 }
+
+#[test]
+fn physical_multiple_parts_add_up_and_vanish_without_hair_in_front() {
+    let out = tress_ok(&[
+        "eval",
+        "--physical",
+        data("physical_brown.json").to_str().unwrap(),
+        "--input",
+        data("dual/dirs.csv").to_str().unwrap(),
+        "--multiple",
+        "--lobes",
+    ]);
+    let dirs = read_csv(&data("dual/dirs.csv"));
+    let rows = parse_csv(&out);
+    assert_eq!(rows.len(), dirs.len());
+    for (row, dir) in rows.iter().zip(&dirs) {
+        for c in ["r", "g", "b"] {
+            let v = |k: &str| row[&format!("{k}_{c}")].parse::<f64>().unwrap();
+            let sum = v("p0") + v("p1") + v("p2") + v("p3") + v("back") + v("forward");
+            assert!((v("p") - sum).abs() <= 1e-6 * v("p").abs() + 1e-30);
+            assert!(v("p") >= 0.0 && v("p").is_finite());
+            if dir["hairs_in_front"] == "0" {
+                // No hair toward the light: no forward-scattered light arrives.
+                assert_eq!(v("forward"), 0.0, "{row:?}");
+            }
+        }
+    }
+}
