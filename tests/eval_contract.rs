@@ -183,18 +183,47 @@ fn physical_multiple_parts_add_up_and_vanish_without_hair_in_front() {
         "--multiple",
         "--lobes",
     ]);
-    let dirs = read_csv(&data("dual/dirs.csv"));
     let rows = parse_csv(&out);
-    assert_eq!(rows.len(), dirs.len());
-    for (row, dir) in rows.iter().zip(&dirs) {
+    assert_eq!(rows.len(), read_csv(&data("dual/dirs.csv")).len());
+    for row in &rows {
         for c in ["r", "g", "b"] {
             let v = |k: &str| row[&format!("{k}_{c}")].parse::<f64>().unwrap();
             let sum = v("p0") + v("p1") + v("p2") + v("p3") + v("back") + v("forward");
             assert!((v("p") - sum).abs() <= 1e-6 * v("p").abs() + 1e-30);
             assert!(v("p") >= 0.0 && v("p").is_finite());
-            if dir["hairs_in_front"] == "0" {
-                // No hair toward the light: no forward-scattered light arrives.
-                assert_eq!(v("forward"), 0.0, "{row:?}");
+        }
+    }
+    // No hair toward the light: no forward-scattered light arrives, single scattering is whole.
+    let clear = temp_file(
+        "clear.csv",
+        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,hairs_in_front\n0.2,0.9,0.3,-0.1,-0.8,0.5,0\n0.1,0.5,0.8,0.3,0.9,0.1,0\n",
+    );
+    let with = parse_csv(&tress_ok(&[
+        "eval",
+        "--physical",
+        data("physical_brown.json").to_str().unwrap(),
+        "--input",
+        clear.to_str().unwrap(),
+        "--multiple",
+        "--lobes",
+    ]));
+    let without = parse_csv(&tress_ok(&[
+        "eval",
+        "--physical",
+        data("physical_brown.json").to_str().unwrap(),
+        "--input",
+        clear.to_str().unwrap(),
+        "--lobes",
+    ]));
+    for (a, b) in with.iter().zip(&without) {
+        for c in ["r", "g", "b"] {
+            assert_eq!(a[&format!("forward_{c}")], "0", "{a:?}");
+            for k in 0..4 {
+                assert_eq!(
+                    a[&format!("p{k}_{c}")],
+                    b[&format!("p{k}_{c}")],
+                    "δ = 1 keeps the lobes"
+                );
             }
         }
     }
