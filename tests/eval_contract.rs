@@ -30,13 +30,7 @@ fn physical_set_vs_pbrt(file: &str) -> Vec<(String, f64)> {
         let tag = format!("{}-set{set}", file.trim_end_matches(".csv"));
         let pj = temp_file(&format!("{tag}.json"), &params);
         let dc = temp_file(&format!("{tag}.csv"), &dirs);
-        let got = parse_csv(&tress_ok(&[
-            "eval",
-            "--physical",
-            pj.to_str().unwrap(),
-            "--input",
-            dc.to_str().unwrap(),
-        ]));
+        let got = parse_csv(&eval_text("--physical", &pj, &dc, &[]));
         report.push((tag, worst_relative_error(&got, &rs, &P)));
     }
     report
@@ -53,14 +47,12 @@ fn physical_matches_pbrt_cases_through_the_cli() {
 
 #[test]
 fn physical_lobes_add_up_to_p() {
-    let out = tress_ok(&[
-        "eval",
+    let out = eval_text(
         "--physical",
-        data("physical_brown.json").to_str().unwrap(),
-        "--input",
-        data("afc/dirs.csv").to_str().unwrap(),
-        "--lobes",
-    ]);
+        &data("physical_brown.json"),
+        &data("afc/dirs.csv"),
+        &["--lobes"],
+    );
     for row in parse_csv(&out) {
         for c in ["r", "g", "b"] {
             let p: f32 = row[&format!("p_{c}")].parse().unwrap();
@@ -82,14 +74,12 @@ const AFC_COLS: [&str; 15] = [
 
 #[test]
 fn afc_matches_the_seed_equations() {
-    let out = tress_ok(&[
-        "eval",
+    let out = eval_text(
         "--afc",
-        data("afc/blonde.json").to_str().unwrap(),
-        "--input",
-        data("afc/dirs.csv").to_str().unwrap(),
-        "--lobes",
-    ]);
+        &data("afc/blonde.json"),
+        &data("afc/dirs.csv"),
+        &["--lobes"],
+    );
     let got = parse_csv(&out);
     let expected = read_csv(&data("afc/blonde.expected.csv"));
     let worst = worst_relative_error(&got, &expected, &AFC_COLS);
@@ -98,15 +88,12 @@ fn afc_matches_the_seed_equations() {
 
 #[test]
 fn dual_scattering_matches_the_reference_implementation() {
-    let out = tress_ok(&[
-        "eval",
+    let out = eval_text(
         "--afc",
-        data("dual/auburn.json").to_str().unwrap(),
-        "--input",
-        data("dual/dirs.csv").to_str().unwrap(),
-        "--multiple",
-        "--lobes",
-    ]);
+        &data("dual/auburn.json"),
+        &data("dual/dirs.csv"),
+        &["--multiple", "--lobes"],
+    );
     let got = parse_csv(&out);
     let expected = read_csv(&data("dual/auburn.expected.csv"));
     let mut cols = AFC_COLS.to_vec();
@@ -124,13 +111,12 @@ fn dual_scattering_matches_the_reference_implementation() {
 
 #[test]
 fn output_has_nine_significant_digits_and_one_row_per_input() {
-    let out = tress_ok(&[
-        "eval",
+    let out = eval_text(
         "--afc",
-        data("afc/blonde.json").to_str().unwrap(),
-        "--input",
-        data("afc/dirs.csv").to_str().unwrap(),
-    ]);
+        &data("afc/blonde.json"),
+        &data("afc/dirs.csv"),
+        &[],
+    );
     let mut lines = out.lines();
     assert_eq!(lines.next(), Some("p_r,p_g,p_b"));
     let rows: Vec<&str> = lines.collect();
@@ -151,15 +137,12 @@ fn output_has_nine_significant_digits_and_one_row_per_input() {
 
 #[test]
 fn multiple_lobe_parts_add_up_to_p() {
-    let out = tress_ok(&[
-        "eval",
+    let out = eval_text(
         "--afc",
-        data("dual/auburn.json").to_str().unwrap(),
-        "--input",
-        data("dual/dirs.csv").to_str().unwrap(),
-        "--multiple",
-        "--lobes",
-    ]);
+        &data("dual/auburn.json"),
+        &data("dual/dirs.csv"),
+        &["--multiple", "--lobes"],
+    );
     for row in parse_csv(&out) {
         for c in ["r", "g", "b"] {
             let p: f64 = row[&format!("p_{c}")].parse().unwrap();
@@ -174,15 +157,12 @@ fn multiple_lobe_parts_add_up_to_p() {
 
 #[test]
 fn physical_multiple_parts_add_up_and_vanish_without_hair_in_front() {
-    let out = tress_ok(&[
-        "eval",
+    let out = eval_text(
         "--physical",
-        data("physical_brown.json").to_str().unwrap(),
-        "--input",
-        data("dual/dirs.csv").to_str().unwrap(),
-        "--multiple",
-        "--lobes",
-    ]);
+        &data("physical_brown.json"),
+        &data("dual/dirs.csv"),
+        &["--multiple", "--lobes"],
+    );
     let rows = parse_csv(&out);
     assert_eq!(rows.len(), read_csv(&data("dual/dirs.csv")).len());
     for row in &rows {
@@ -198,23 +178,18 @@ fn physical_multiple_parts_add_up_and_vanish_without_hair_in_front() {
         "clear.csv",
         "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,hairs_in_front\n0.2,0.9,0.3,-0.1,-0.8,0.5,0\n0.1,0.5,0.8,0.3,0.9,0.1,0\n",
     );
-    let with = parse_csv(&tress_ok(&[
-        "eval",
+    let with = parse_csv(&eval_text(
         "--physical",
-        data("physical_brown.json").to_str().unwrap(),
-        "--input",
-        clear.to_str().unwrap(),
-        "--multiple",
-        "--lobes",
-    ]));
-    let without = parse_csv(&tress_ok(&[
-        "eval",
+        &data("physical_brown.json"),
+        &clear,
+        &["--multiple", "--lobes"],
+    ));
+    let without = parse_csv(&eval_text(
         "--physical",
-        data("physical_brown.json").to_str().unwrap(),
-        "--input",
-        clear.to_str().unwrap(),
-        "--lobes",
-    ]));
+        &data("physical_brown.json"),
+        &clear,
+        &["--lobes"],
+    ));
     for (a, b) in with.iter().zip(&without) {
         for c in ["r", "g", "b"] {
             assert_eq!(a[&format!("forward_{c}")], "0", "{a:?}");

@@ -56,6 +56,15 @@ pub fn tress_err(args: &[&str]) -> String {
     err
 }
 
+/// `tress eval MODEL PARAMS --input DIRS FLAGS…` (MODEL is `--physical`, `--afc` or `--graph`):
+/// its stdout, after asserting success.
+pub fn eval_text(model: &str, params: &Path, dirs: &Path, flags: &[&str]) -> String {
+    let (p, d) = (params.to_str().unwrap(), dirs.to_str().unwrap());
+    let mut args = vec!["eval", model, p, "--input", d];
+    args.extend_from_slice(flags);
+    tress_ok(&args)
+}
+
 /// A CSV table as rows of named columns.
 pub fn parse_csv(text: &str) -> Vec<HashMap<String, String>> {
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
