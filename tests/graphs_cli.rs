@@ -47,18 +47,9 @@ fn missing_graph_file_is_named() {
 }
 
 fn eval(model: &str, file: &str, dirs: &str, extra: &[&str]) -> String {
-    let f = data(file);
-    let d = data(dirs);
-    let mut args = vec![
-        "eval",
-        model,
-        f.to_str().unwrap(),
-        "--input",
-        d.to_str().unwrap(),
-        "--lobes",
-    ];
-    args.extend_from_slice(extra);
-    tress_ok(&args)
+    let mut flags = vec!["--lobes"];
+    flags.extend_from_slice(extra);
+    eval_text(model, &data(file), &data(dirs), &flags)
 }
 
 #[test]
