@@ -87,11 +87,14 @@ fn shading() -> String {
     let cache = TableCache::new();
     let dual = DualAfc::new(&AfcParams::default(), &MultipleParams::default(), &cache);
     let fs = dual.forward_from_hair_count(0.2, 3.0);
+    // A fractional count (from a density map) keeps both the direct and the scattered branch.
+    let fs_half = dual.forward_from_hair_count(0.2, 0.5);
     // Warm up caches and frequency scaling before anything is timed.
     time_ns(&pairs, |wo, wi, s| afc.eval(wo, wi, s).total().x);
     let t_afc = time_ns(&pairs, |wo, wi, s| afc.eval(wo, wi, s).total().x);
     let t_phys = time_ns(&pairs, |wo, wi, _| physical.eval(wo, wi).total().x);
     let t_dual = time_ns(&pairs, |wo, wi, s| dual.eval(wo, wi, s, &fs).total().x);
+    let t_half = time_ns(&pairs, |wo, wi, s| dual.eval(wo, wi, s, &fs_half).total().x);
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -103,7 +106,8 @@ fn shading() -> String {
         out,
         "  afc eval             {t_afc:8.1} ns   (target ≤ 55 ns = pbrt/5)"
     );
-    let _ = writeln!(out, "  dual afc eval        {t_dual:8.1} ns");
+    let _ = writeln!(out, "  dual afc eval n=3    {t_dual:8.1} ns");
+    let _ = writeln!(out, "  dual afc eval n=0.5  {t_half:8.1} ns");
     let _ = writeln!(out, "  ratio physical/afc   {:8.2}", t_phys / t_afc);
     let _ = writeln!(
         out,
@@ -112,8 +116,9 @@ fn shading() -> String {
     );
     let _ = writeln!(
         out,
-        "  ratio dual/afc       {:8.2}   (target ≤ 2.5)",
-        t_dual / t_afc
+        "  ratio dual/afc       {:8.2}   (target ≤ 2.5; n = 0.5: {:.2})",
+        t_dual / t_afc,
+        t_half / t_afc
     );
     out
 }
