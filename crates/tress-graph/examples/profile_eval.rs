@@ -7,24 +7,7 @@ use std::path::Path;
 use tress_graph::{compile, load_str, ShadingContext};
 
 /// A varying graph with 10 map nodes (per point and per strand) feeding every lobe.
-const VARYING: &str = r#"{"format": "tress-material", "version": 1, "name": "varying", "nodes": [
-  {"id": "grad", "type": "strand_gradient", "inputs": {"root": [0.2, 0.1, 0.05], "tip": [0.9, 0.7, 0.4]}},
-  {"id": "rnd", "type": "strand_random", "inputs": {"color_min": [0.8, 0.8, 0.8], "color_max": [1.1, 1.1, 1.1], "min": 0.1, "max": 0.3, "seed": 3}},
-  {"id": "tint", "type": "math", "inputs": {"operation": "multiply", "a": {"from": "grad"}, "b": {"from": "rnd", "output": "color"}}},
-  {"id": "hsv", "type": "hsv_adjust", "inputs": {"color": {"from": "tint"}, "saturation": 1.1, "value": 0.9}},
-  {"id": "mix", "type": "mix", "inputs": {"a": {"from": "tint"}, "b": [1, 1, 1], "factor": 0.3}},
-  {"id": "info", "type": "strand_info"},
-  {"id": "rm", "type": "remap", "inputs": {"value": {"from": "info", "output": "t"}, "to_min": 4, "to_max": 8}},
-  {"id": "wide", "type": "math", "inputs": {"operation": "add", "a": {"from": "rm"}, "b": 6}},
-  {"id": "gn", "type": "glint_noise", "inputs": {"seed": 11}},
-  {"id": "ri", "type": "math", "inputs": {"operation": "multiply", "a": {"from": "rnd", "output": "value"}, "b": 0.8}},
-  {"id": "r", "type": "r_lobe", "inputs": {"intensity": {"from": "ri"}, "width": {"from": "rm"}}},
-  {"id": "tt", "type": "tt_lobe", "inputs": {"color": {"from": "tint"}}},
-  {"id": "trt", "type": "trt_lobe", "inputs": {"color": {"from": "hsv"}, "width": {"from": "wide"}}},
-  {"id": "g", "type": "glints", "inputs": {"color": {"from": "mix"}, "intensity": {"from": "gn", "output": "intensity"}, "angle_min": {"from": "gn", "output": "angle"}, "angle_max": {"from": "gn", "output": "angle"}}},
-  {"id": "ms", "type": "dual_scattering"},
-  {"id": "out", "type": "hair_material", "inputs": {"r": {"from": "r"}, "tt": {"from": "tt"}, "trt": {"from": "trt"}, "glints": {"from": "g"}, "multiple": {"from": "ms"}}}
-]}"#;
+const VARYING: &str = include_str!("../benches/varying.json");
 
 fn contexts() -> Vec<ShadingContext> {
     (0..1024u32)
