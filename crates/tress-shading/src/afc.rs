@@ -505,20 +505,25 @@ impl PreparedAfc {
     /// P and its parts from precomputed pair angles and a glint angle (radians).
     #[inline]
     pub fn eval_angles(&self, a: &PairAngles, glint_angle: f32) -> AfcSample {
-        use std::f32::consts::PI;
         let d = |x: f32, shape: &LongShape| {
             let t = x - shape.shift;
             t * t * shape.neg_inv_two_var
         };
-        let d_tt = PI - a.abs_phi;
+        let d_tt = a.phi_to_pi;
         let d_g = glint_angle - a.abs_phi;
-        // The five Gaussians in one batch of exponentials (vectorized, no libm calls).
-        let [m_r, m_tt, m_trt, n_tt, n_g] = crate::lanes::exp([
+        // The longitudinal and the azimuthal Gaussians in two batches of exponentials: each
+        // starts as soon as its own angle is known (evaluation is latency bound).
+        let [m_r, m_tt, m_trt, _] = crate::lanes::exp([
             d(a.theta_h, &self.m_r),
             d(a.theta_h, &self.m_tt),
             d(a.theta_h, &self.m_trt),
+            0.0,
+        ]);
+        let [n_tt, n_g, _, _] = crate::lanes::exp([
             d_tt * d_tt * self.tt_neg_inv_two_var,
             d_g * d_g * self.glint_neg_inv_two_var,
+            0.0,
+            0.0,
         ]);
         let k = a.projection;
         let n_r = a.cos_half_phi;

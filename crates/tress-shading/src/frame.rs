@@ -49,6 +49,8 @@ pub struct PairAngles {
     pub theta_d: f32,
     /// |φ_o − φ_i| wrapped to [0, π].
     pub abs_phi: f32,
+    /// π − |φ|, kept apart from `abs_phi` because it is exact near φ = π, where TT peaks.
+    pub phi_to_pi: f32,
     /// cos θ_i / cos² θ_d: turns a sum of f'_X into projected scattering P.
     pub projection: f32,
     /// cos(|φ|/2), the azimuthal function of R and TRT.
@@ -60,40 +62,47 @@ const MIN_COS2_THETA_D: f32 = 1e-12;
 
 impl PairAngles {
     /// Angles of the pair (ω_o toward the viewer, ω_i toward the light); `w.x` is clamped to
-    /// [−1, 1]. Only two asin and one atan2 are evaluated: the cosines come from identities.
+    /// [−1, 1]. The inclinations come from one two-lane asin and π − |φ| from one atan2 of
+    /// the normal-plane cross and dot products: two short, independent dependency chains
+    /// (evaluation is latency bound, not instruction bound).
     #[inline]
     pub fn of(wo: Vec3, wi: Vec3) -> Self {
+        use crate::simd::F4;
+        use std::f32::consts::PI;
         let si = wi.x.clamp(-1.0, 1.0);
         let so = wo.x.clamp(-1.0, 1.0);
+        let [theta_i, theta_o, _, _] =
+            crate::lanes::asin4(F4::from_array([si, so, 0.0, 0.0])).to_array();
         // (1 − s)(1 + s) keeps its precision near the poles, where 1 − s² would cancel.
-        let ci = ((1.0 - si) * (1.0 + si)).max(0.0).sqrt();
-        let co = ((1.0 - so) * (1.0 + so)).max(0.0).sqrt();
-        let theta_i = crate::lanes::asin(si);
-        let theta_o = crate::lanes::asin(so);
+        let [ci, co, _, _] =
+            F4::from_array([(1.0 - si) * (1.0 + si), (1.0 - so) * (1.0 + so), 0.0, 0.0])
+                .max_or(F4::splat(0.0))
+                .sqrt()
+                .to_array();
+        let dot = wo.y * wi.y + wo.z * wi.z;
+        let cross = (wi.y * wo.z - wi.z * wo.y).abs();
+        // atan2(y, −x) = π − atan2(y, x) for y ≥ 0: π − |φ| directly keeps its precision at
+        // φ = π, where TT peaks and cos(|φ|/2) vanishes. A zero projection (a direction along
+        // the fiber) has no azimuth: it counts as φ = 0.
+        let flat = cross == 0.0 && dot == 0.0;
+        let back_x = if flat { -1.0 } else { -dot };
+        let pi_minus_phi = crate::lanes::atan2_4_nonzero(
+            F4::from_array([cross, 0.0, 0.0, 0.0]),
+            F4::from_array([back_x, 1.0, 1.0, 1.0]),
+        )
+        .to_array()[0];
         // cos² θ_d = (1 + cos(θ_o − θ_i)) / 2.
         let cos2_d = 0.5 * (1.0 + co * ci + so * si);
-        // |φ| from the normal-plane projections: atan2(|cross|, dot), no normalization needed.
-        let dot = wo.y * wi.y + wo.z * wi.z;
-        let cross = wi.y * wo.z - wi.z * wo.y;
-        let abs_phi = crate::lanes::atan2(cross.abs(), dot);
-        // cos(|φ|/2) = |â + b̂| / 2 for the unit normal-plane projections â, b̂: linear in
-        // cos(φ/2), so it keeps its precision near φ = π where (1 + cos φ)/2 would cancel.
-        let la = (wo.y * wo.y + wo.z * wo.z).sqrt();
-        let lb = (wi.y * wi.y + wi.z * wi.z).sqrt();
-        let cos_half_phi = if la * lb > 0.0 {
-            let (uy, uz) = (wo.y * lb + wi.y * la, wo.z * lb + wi.z * la);
-            ((uy * uy + uz * uz).sqrt() / (2.0 * la * lb)).min(1.0)
-        } else {
-            1.0
-        };
         PairAngles {
             theta_i,
             theta_o,
             theta_h: 0.5 * (theta_i + theta_o),
             theta_d: 0.5 * (theta_o - theta_i),
-            abs_phi,
+            abs_phi: PI - pi_minus_phi,
+            phi_to_pi: pi_minus_phi,
             projection: ci / cos2_d.max(MIN_COS2_THETA_D),
-            cos_half_phi,
+            // cos(|φ|/2) = sin((π − |φ|)/2).
+            cos_half_phi: crate::lanes::sin_quadrant(0.5 * pi_minus_phi),
         }
     }
 
@@ -109,6 +118,7 @@ impl PairAngles {
             theta_h: 0.5 * (i.theta + o.theta),
             theta_d,
             abs_phi,
+            phi_to_pi: std::f32::consts::PI - abs_phi,
             projection: i.theta.cos() / (cos_d * cos_d).max(MIN_COS2_THETA_D),
             cos_half_phi: (0.5 * abs_phi).cos(),
         }

@@ -13,30 +13,47 @@ const EXP_MIN: f32 = -87.0;
 const EXP_MAX: f32 = 88.0;
 const SQRT_HALF: f32 = std::f32::consts::FRAC_1_SQRT_2;
 
-/// e^x per lane; 0 below −87 (where f32 leaves the normal range), clamped above 88.
+use crate::simd::{F4, M4};
+
+/// e^x per lane; 0 below −87 (where f32 leaves the normal range), clamped above 88; NaN
+/// stays NaN.
 #[inline(always)]
 pub(crate) fn exp<const N: usize>(x: [f32; N]) -> [f32; N] {
     let mut out = [0.0f32; N];
-    for l in 0..N {
-        let xc = x[l].clamp(EXP_MIN, EXP_MAX);
-        let t = xc * LOG2E + MAGIC;
-        // The low bits of t hold round(x log2 e) as a two's complement integer.
-        let n_int = (t.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
-        let n = t - MAGIC;
-        let r = xc - n * LN2_HI - n * LN2_LO;
-        let r2 = r * r;
-        let mut p = 1.987_569_1e-4;
-        p = p * r + 1.398_199_9e-3;
-        p = p * r + 8.333_452e-3;
-        p = p * r + 4.166_579_6e-2;
-        p = p * r + 1.666_666_5e-1;
-        p = p * r + 0.5;
-        let e = p * r2 + r + 1.0;
-        let scale = f32::from_bits(((n_int + 127) as u32) << 23);
-        let v = e * scale;
-        out[l] = if x[l] < EXP_MIN { 0.0 } else { v };
+    let mut l = 0;
+    while l < N {
+        let mut chunk = [0.0f32; 4];
+        let n = (N - l).min(4);
+        chunk[..n].copy_from_slice(&x[l..l + n]);
+        let e = exp4(F4::from_array(chunk)).to_array();
+        out[l..l + n].copy_from_slice(&e[..n]);
+        l += 4;
     }
     out
+}
+
+/// e^x on four lanes (Cephes' `expf`). The polynomial goes by Estrin's scheme rather than
+/// Horner's: the same terms in a shallower tree, since this sits on the critical path of
+/// every shading function.
+#[inline(always)]
+pub(crate) fn exp4(x: F4) -> F4 {
+    let c = F4::splat;
+    // Only the top needs clamping: below −87 the result is masked to 0 at the end, whatever
+    // the reduction made of it. min with the constant first lets a NaN lane pass through.
+    let xc = c(EXP_MAX).min_or(x);
+    let t = xc.mul(c(LOG2E)).add(c(MAGIC));
+    // The low bits of t hold round(x log2 e) as a two's complement integer.
+    let n_int = t.bits_sub(c(MAGIC));
+    let n = t.sub(c(MAGIC));
+    let r = xc.sub(n.mul(c(LN2_HI))).sub(n.mul(c(LN2_LO)));
+    let r2 = r.mul(r);
+    let r4 = r2.mul(r2);
+    let p01 = c(1.666_666_5e-1).mul(r).add(c(0.5));
+    let p23 = c(8.333_452e-3).mul(r).add(c(4.166_579_6e-2));
+    let p45 = c(1.987_569_1e-4).mul(r).add(c(1.398_199_9e-3));
+    let p = p01.add(p23.mul(r2)).add(p45.mul(r4));
+    let e = p.mul(r2).add(r).add(c(1.0));
+    x.lt(c(EXP_MIN)).zero_or(e.mul(n_int.exp2()))
 }
 
 /// ln x per lane for positive, normal, finite x (the only inputs the model produces).
@@ -83,41 +100,89 @@ pub(crate) fn round<const N: usize>(x: [f32; N]) -> [f32; N] {
 /// about 2e-7 rad of the exact angle; atan2(0, 0) = 0.
 #[inline(always)]
 pub(crate) fn atan2(y: f32, x: f32) -> f32 {
+    atan2_lanes([y, 0.0, 0.0, 0.0], [x, 1.0, 1.0, 1.0])[0]
+}
+
+/// [`atan2`] per lane, branch free so that the lanes share one vector division.
+#[inline(always)]
+pub(crate) fn atan2_lanes(y: [f32; 4], x: [f32; 4]) -> [f32; 4] {
+    atan2_4(F4::from_array(y), F4::from_array(x)).to_array()
+}
+
+/// atan2(y, x) on four lanes.
+#[inline(always)]
+pub(crate) fn atan2_4(y: F4, x: F4) -> F4 {
+    // 0/0 (both inputs zero) becomes 0/1: the angle is then 0 or π by the sign of x.
+    let zero = x.eq(F4::splat(0.0)).and(y.eq(F4::splat(0.0)));
+    atan2_4_kernel(y, x, zero)
+}
+
+/// atan2(y, x) on four lanes where no lane has x = y = 0.
+#[inline(always)]
+pub(crate) fn atan2_4_nonzero(y: F4, x: F4) -> F4 {
+    atan2_4_kernel(y, x, M4::none())
+}
+
+/// The shared body: `zero` marks lanes that are 0/0 (answered as 0/1).
+#[inline(always)]
+fn atan2_4_kernel(y: F4, x: F4, zero: M4) -> F4 {
     use std::f32::consts::{FRAC_PI_2, FRAC_PI_4, PI};
     const TAN_PI_8: f32 = 0.414_213_57;
+    let c = F4::splat;
     let (ax, ay) = (x.abs(), y.abs());
-    let swap = ay > ax;
-    let (num, den) = if swap { (ax, ay) } else { (ay, ax) };
-    if den == 0.0 {
-        return if x.is_sign_negative() {
-            PI.copysign(y)
-        } else {
-            y
-        };
-    }
+    let num = ax.min_or(ay);
+    let den = ax.max_or(ay);
     // z = num/den in [0, 1]; above tan π/8 reduce with (z − 1)/(z + 1), in one division.
-    let big = num > TAN_PI_8 * den;
-    let t = if big {
-        (num - den) / (num + den)
-    } else {
-        num / den
-    };
-    let t2 = t * t;
-    let mut p = 8.053_744_5e-2;
-    p = p * t2 - 1.387_768_5e-1;
-    p = p * t2 + 1.997_771e-1;
-    p = p * t2 - 3.333_295e-1;
-    let mut a = p * t2 * t + t;
-    if big {
-        a += FRAC_PI_4;
-    }
-    if swap {
-        a = FRAC_PI_2 - a;
-    }
-    if x < 0.0 {
-        a = PI - a;
-    }
-    a.copysign(y)
+    let big = num.gt(c(TAN_PI_8).mul(den));
+    let top = big.select(num.sub(den), num);
+    let bottom = big.select(num.add(den), den);
+    let t = top.div(zero.select(c(1.0), bottom));
+    let t2 = t.mul(t);
+    let t3 = t2.mul(t);
+    let t4 = t2.mul(t2);
+    // Estrin's scheme for the odd polynomial in t² (shallower than Horner's).
+    let p01 = c(1.997_771e-1).mul(t2).sub(c(3.333_295e-1));
+    let p23 = c(8.053_744_5e-2).mul(t2).sub(c(1.387_768_5e-1));
+    let q = p01.add(p23.mul(t4)).mul(t3).add(t);
+    // The octant's offset and sign depend only on the comparisons, so they are ready long
+    // before q: one add after the polynomial instead of three dependent selects.
+    let swap = ay.gt(ax);
+    let neg_x = x.sign_negative();
+    let base = big.select(c(FRAC_PI_4), swap.select(c(FRAC_PI_2), c(0.0)));
+    let base = neg_x.select(c(PI).sub(base), base);
+    base.add(q.negate_if(swap.xor(neg_x))).copysign(y)
+}
+
+/// sin x for x in [0, π/2] (its Taylor series to x¹¹: within 2e-7 relative of the exact value,
+/// so it stays precise where sin x vanishes).
+#[inline(always)]
+pub(crate) fn sin_quadrant(x: f32) -> f32 {
+    // Estrin's scheme: x + x³ (s3 + s5 x² + x⁴ (s7 + s9 x²) + s11 x⁸).
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let p35 = 8.333_333e-3 * x2 - 1.666_666_7e-1; // 1/5!, −1/3!
+    let p79 = 2.755_731_9e-6 * x2 - 1.984_127e-4; // 1/9!, −1/7!
+    let p = p35 + x4 * p79 + (x4 * x4) * -2.505_210_8e-8; // −1/11!
+    p * (x2 * x) + x
+}
+
+/// asin x on four lanes for x in [−1, 1] (Cephes' `asinf`, its polynomial by Estrin's
+/// scheme), within about 2e-7 rad of the exact angle.
+#[inline(always)]
+pub(crate) fn asin4(x: F4) -> F4 {
+    let c = F4::splat;
+    let a = x.abs().min_or(c(1.0));
+    let far = a.gt(c(0.5));
+    let zf = c(0.5).mul(c(1.0).sub(a));
+    let z = far.select(zf, a.mul(a));
+    let w = far.select(zf.sqrt(), a);
+    let z2 = z.mul(z);
+    let p01 = c(7.495_300_3e-2).mul(z).add(c(1.666_675_2e-1));
+    let p23 = c(2.418_131_2e-2).mul(z).add(c(4.547_002_6e-2));
+    let p = p01.add(p23.mul(z2)).add(c(4.216_32e-2).mul(z2.mul(z2)));
+    let r = p.mul(z).mul(w).add(w);
+    let r = far.select(c(std::f32::consts::FRAC_PI_2).sub(r.add(r)), r);
+    r.copysign(x)
 }
 
 /// asin x for x in [−1, 1] (Cephes' `asinf`), within about 2e-7 rad of the exact angle.
@@ -207,6 +272,39 @@ mod tests {
         assert_eq!(atan2(0.0, 0.0), 0.0);
         assert_eq!(atan2(0.0, -1.0), std::f32::consts::PI);
         assert_eq!(atan2(1e-30, 1.0), 1e-30);
+    }
+
+    #[test]
+    fn atan2_lanes_agree_with_the_exact_angle_at_the_signed_zeros() {
+        let cases = [
+            ([0.0f32, -0.0, 1.0, -1.0], [0.0f32, -0.0, -0.0, 0.0]),
+            (
+                [0.0f32, -0.0, 3.0, f32::MIN_POSITIVE],
+                [-2.0f32, 5.0, -0.5, -1.0],
+            ),
+        ];
+        for (ys, xs) in cases {
+            let got = atan2_lanes(ys, xs);
+            for l in 0..4 {
+                let want = (ys[l] as f64).atan2(xs[l] as f64) as f32;
+                assert!((got[l] - want).abs() < 3e-7, "atan2({}, {})", ys[l], xs[l]);
+                assert_eq!(got[l].is_sign_negative(), want.is_sign_negative());
+            }
+        }
+    }
+
+    #[test]
+    fn sin_quadrant_is_within_2e7_relative_of_exact() {
+        let n = 100_000;
+        for i in 0..=n {
+            let x = std::f32::consts::FRAC_PI_2 * i as f32 / n as f32;
+            let got = sin_quadrant(x) as f64;
+            let want = (x as f64).sin();
+            assert!(
+                (got - want).abs() <= 2e-7 * want,
+                "sin({x}) = {got} vs {want}"
+            );
+        }
     }
 
     #[test]

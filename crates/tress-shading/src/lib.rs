@@ -20,6 +20,7 @@ pub mod hash;
 mod lanes;
 pub mod material;
 pub mod physical;
+mod simd;
 
 /// A linear RGB triple (one value per color channel), used for colors and per-channel results.
 pub type Rgb = glam::Vec3;

@@ -1,0 +1,52 @@
+//! Runs one shading function many times for instruction-level profiling (callgrind, perf):
+//! `cargo run --release -p tress-shading --example profile_eval -- afc|physical|dual3|dual05|angles|empty [N]`.
+
+use glam::Vec3;
+use std::hint::black_box;
+use tress_shading::afc::{AfcParams, PreparedAfc};
+use tress_shading::dual::{DualAfc, MultipleParams, TableCache};
+use tress_shading::physical::{PhysicalHair, PhysicalParams};
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let which = args.next().unwrap_or_else(|| "afc".into());
+    let n: usize = args
+        .next()
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1_000_000);
+    let mut s = 0x2545_f491u32;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
+    };
+    let pairs: Vec<(Vec3, Vec3)> = (0..4096)
+        .map(|_| {
+            let a = Vec3::new(next(), next(), next()).normalize_or(Vec3::Y);
+            let b = Vec3::new(next(), next(), next()).normalize_or(Vec3::Z);
+            (a, b)
+        })
+        .collect();
+    let afc = PreparedAfc::new(&AfcParams::default());
+    let phys = PhysicalHair::new(&PhysicalParams::default(), 0.3);
+    let cache = TableCache::new();
+    let dual = DualAfc::new(&AfcParams::default(), &MultipleParams::default(), &cache);
+    let mut acc = 0.0f32;
+    for i in 0..n {
+        let (wo, wi) = pairs[i & 4095];
+        let (wo, wi) = (black_box(wo), black_box(wi));
+        acc += match which.as_str() {
+            "angles" => {
+                let a = tress_shading::frame::PairAngles::of(wo, wi);
+                a.theta_h + a.abs_phi + a.projection + a.cos_half_phi
+            }
+            "empty" => wo.x * wi.y,
+            "physical" => phys.eval(wo, wi).total().x,
+            "dual3" => dual.eval_hair_count(wo, wi, i as u32, 3.0).total().x,
+            "dual05" => dual.eval_hair_count(wo, wi, i as u32, 0.5).total().x,
+            _ => afc.eval(wo, wi, i as u32).total().x,
+        };
+    }
+    println!("{acc}");
+}
