@@ -1,5 +1,5 @@
 //! Runs one shading function many times for instruction-level profiling (callgrind, perf):
-//! `cargo run --release -p tress-shading --example profile_eval -- afc|physical|dual3|dual05|angles|empty [N]`.
+//! `cargo run --release -p tress-shading --example profile_eval -- afc|physical|dual0|dual3|dual05|terms|angles|empty [N]`.
 
 use glam::Vec3;
 use std::hint::black_box;
@@ -33,6 +33,13 @@ fn main() {
     let cache = TableCache::new();
     let dual = DualAfc::new(&AfcParams::default(), &MultipleParams::default(), &cache);
     let mut acc = 0.0f32;
+    if std::env::var_os("FTZ").is_some() {
+        #[allow(deprecated)]
+        unsafe {
+            use std::arch::x86_64::*;
+            _mm_setcsr(_mm_getcsr() | 0x8040);
+        }
+    }
     for i in 0..n {
         let (wo, wi) = pairs[i & 4095];
         let (wo, wi) = (black_box(wo), black_box(wi));
@@ -43,6 +50,12 @@ fn main() {
             }
             "empty" => wo.x * wi.y,
             "physical" => phys.eval(wo, wi).total().x,
+            "dual0" => dual.eval_hair_count(wo, wi, i as u32, 0.0).total().x,
+            "terms" => {
+                dual.terms(tress_shading::frame::PairAngles::of(wo, wi).theta_i)
+                    .sigma_b
+                    .x
+            }
             "dual3" => dual.eval_hair_count(wo, wi, i as u32, 3.0).total().x,
             "dual05" => dual.eval_hair_count(wo, wi, i as u32, 0.5).total().x,
             _ => afc.eval(wo, wi, i as u32).total().x,

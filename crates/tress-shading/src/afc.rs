@@ -511,27 +511,24 @@ impl PreparedAfc {
         };
         let d_tt = a.phi_to_pi;
         let d_g = glint_angle - a.abs_phi;
-        // The longitudinal and the azimuthal Gaussians in two batches of exponentials: each
-        // starts as soon as its own angle is known (evaluation is latency bound).
-        let [m_r, m_tt, m_trt, _] = crate::lanes::exp([
+        // TT and the glints are products of two Gaussians: one exponential of the summed
+        // exponents, so no product of two tails can underflow into a (slow) subnormal. All
+        // four go through one vector of exponentials.
+        let x_trt = d(a.theta_h, &self.m_trt);
+        let [m_r, m_trt, m_n_tt, m_n_g] = crate::lanes::gauss4(crate::simd::F4::new(
             d(a.theta_h, &self.m_r),
-            d(a.theta_h, &self.m_tt),
-            d(a.theta_h, &self.m_trt),
-            0.0,
-        ]);
-        let [n_tt, n_g, _, _] = crate::lanes::exp([
-            d_tt * d_tt * self.tt_neg_inv_two_var,
-            d_g * d_g * self.glint_neg_inv_two_var,
-            0.0,
-            0.0,
-        ]);
+            x_trt,
+            d(a.theta_h, &self.m_tt) + d_tt * d_tt * self.tt_neg_inv_two_var,
+            x_trt + d_g * d_g * self.glint_neg_inv_two_var,
+        ))
+        .to_array();
         let k = a.projection;
         let n_r = a.cos_half_phi;
         AfcSample {
             r: self.w_r * (m_r * n_r * k),
-            tt: self.w_tt * (m_tt * n_tt * k),
+            tt: self.w_tt * (m_n_tt * k),
             trt: self.w_trt * (m_trt * n_r * k),
-            glint: self.w_glint * (m_trt * n_g * k),
+            glint: self.w_glint * (m_n_g * k),
         }
     }
 }

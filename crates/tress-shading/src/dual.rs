@@ -852,8 +852,11 @@ fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> DualTerms) -> ForwardSca
             delta: 1.0 - n,
         }
     } else {
+        // Below 1e-30 the light through the hairs is 0: smaller values only turn the products
+        // of the global term into subnormal floats, which are slow.
+        let t_f = power(af, n) * d_f;
         ForwardScatter {
-            t_f: power(af, n) * d_f,
+            t_f: Vec3::select(t_f.cmplt(Vec3::splat(1e-30)), Vec3::ZERO, t_f),
             sigma_f2,
             delta: 0.0,
         }
@@ -916,8 +919,8 @@ struct ScatterLobe {
 }
 
 /// The back and forward scattering parts of P (model.md §4) given the dual terms at θ_i and
-/// up to four forward-scattering lobes. The Gaussians of a branch go through one batch of
-/// vectorized exponentials.
+/// the forward-scattering lobes. The three channels go side by side in SIMD lanes (one
+/// division, square root and batch of exponentials per Gaussian, not one per channel).
 #[inline]
 fn assemble(
     a: &PairAngles,
@@ -928,64 +931,71 @@ fn assemble(
     d_b: f32,
     lobes: &[ScatterLobe],
 ) -> (Rgb, Rgb) {
+    use crate::lanes::gauss3;
     // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
     let k = a.projection;
     let (back_shift, back_width) = match adjust {
         Some(adj) => (adj.back_shift, adj.back_width),
         None => (0.0, 0.0),
     };
-    let back_w = |v: Rgb| match adjust {
-        Some(adj) => adj.back * v,
+    let back_w = |v: Vec3A| match adjust {
+        Some(adj) => Vec3A::from(adj.back) * v,
         None => v,
     };
+    let theta_h = Vec3A::splat(a.theta_h);
     // x = θ_h − Δ_b − α_Back per channel.
-    let x = (Vec3::splat(a.theta_h) - t.delta_b - Vec3::splat(back_shift)).to_array();
-    let var_b = (t.sigma_b * t.sigma_b).to_array();
+    let x = theta_h - Vec3A::from(t.delta_b) - Vec3A::splat(back_shift);
+    let half_x2 = -0.5 * x * x;
+    let sigma_b = Vec3A::from(t.sigma_b);
+    let var_b = sigma_b * sigma_b;
     // A unit-area Gaussian g(x, v ⊕ β_Back) as its exponent and its 1/sqrt(2πv).
-    let area = |c: usize, extra: f32| {
-        let inv_v = 1.0 / widen(var_b[c] + extra, back_width).max(MIN_VAR);
-        (-0.5 * x[c] * x[c] * inv_v, (inv_v * (0.5 / PI)).sqrt())
+    let area = |extra: Vec3A| {
+        let inv_v = Vec3A::ONE / widen3(var_b + extra, back_width).max(Vec3A::splat(MIN_VAR));
+        (half_x2 * inv_v, (inv_v * (0.5 / PI)).sqrt())
     };
-    let mut back = Vec3::ZERO;
-    let mut forward = Vec3::ZERO;
+    let big_a_b = Vec3A::from(t.big_a_b);
+    let mut back = Vec3A::ZERO;
+    let mut forward = Vec3A::ZERO;
     if g.has_direct {
-        let [(e0, n0), (e1, n1), (e2, n2)] = [area(0, 0.0), area(1, 0.0), area(2, 0.0)];
-        let [x0, x1, x2, _] = crate::lanes::exp([e0, e1, e2, 0.0]);
-        let gb = Vec3::new(x0 * n0, x1 * n1, x2 * n2);
+        let (e, n) = area(Vec3A::ZERO);
+        let gb = gauss3(e) * n;
         // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
-        back += back_w(t.big_a_b * gb * (2.0 / PI)) * (g.delta * d_b * k);
+        back += back_w(big_a_b * gb * (2.0 / PI)) * (g.delta * d_b * k);
     }
     if g.has_scatter {
-        let sf2 = g.sigma_f2.to_array();
-        let norms = [area(0, sf2[0]), area(1, sf2[1]), area(2, sf2[2])];
-        let mut args = [0f32; 16];
-        args[0] = norms[0].0;
-        args[1] = norms[1].0;
-        args[2] = norms[2].0;
-        for (l, lobe) in lobes.iter().enumerate().take(4) {
-            let d = a.theta_h - lobe.shift;
-            let h = -0.5 * d * d;
-            // Unit-height g'(θ_h − α_X, β_X² + σ_f²).
-            args[3 + 3 * l] = h / (lobe.var + sf2[0]).max(MIN_VAR);
-            args[4 + 3 * l] = h / (lobe.var + sf2[1]).max(MIN_VAR);
-            args[5 + 3 * l] = h / (lobe.var + sf2[2]).max(MIN_VAR);
-        }
-        let e = crate::lanes::exp(args);
-        let gb = Vec3::new(e[0] * norms[0].1, e[1] * norms[1].1, e[2] * norms[2].1);
+        let sf2 = Vec3A::from(g.sigma_f2);
+        let (e, n) = area(sf2);
+        let gb = gauss3(e) * n;
         // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
-        back += back_w(t.big_a_b * gb * 2.0) * g.through * (d_f * d_b * k);
-        let mut sum = Vec3::ZERO;
-        for (l, lobe) in lobes.iter().enumerate().take(4) {
-            sum += lobe.weight * Vec3::new(e[3 + 3 * l], e[4 + 3 * l], e[5 + 3 * l]);
+        let through = Vec3A::from(g.through);
+        back += back_w(big_a_b * gb * 2.0) * through * (d_f * d_b * k);
+        let mut sum = Vec3A::ZERO;
+        for lobe in lobes {
+            let d = a.theta_h - lobe.shift;
+            let h = Vec3A::splat(-0.5 * d * d);
+            // Unit-height g'(θ_h − α_X, β_X² + σ_f²).
+            let arg = h / (Vec3A::splat(lobe.var) + sf2).max(Vec3A::splat(MIN_VAR));
+            sum += Vec3A::from(lobe.weight) * gauss3(arg);
         }
         let fwd = sum * t.scale;
         let fwd = match adjust {
-            Some(adj) => adj.forward * fwd,
+            Some(adj) => Vec3A::from(adj.forward) * fwd,
             None => fwd,
         };
-        forward = fwd * g.through * (d_f * k);
+        forward = fwd * through * (d_f * k);
     }
-    (back, forward)
+    (back.into(), forward.into())
+}
+
+/// [`widen`] per channel.
+#[inline]
+fn widen3(v: Vec3A, beta: f32) -> Vec3A {
+    let b2 = Vec3A::splat(beta * beta);
+    if beta >= 0.0 {
+        v + b2
+    } else {
+        (v - b2).max(Vec3A::splat(MIN_BACK_VAR)).min(v)
+    }
 }
 
 #[cfg(test)]

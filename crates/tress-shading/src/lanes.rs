@@ -13,7 +13,7 @@ const EXP_MIN: f32 = -87.0;
 const EXP_MAX: f32 = 88.0;
 const SQRT_HALF: f32 = std::f32::consts::FRAC_1_SQRT_2;
 
-use crate::simd::{F4, M4};
+use crate::simd::{fused, F4, M4};
 
 /// e^x per lane; 0 below −87 (where f32 leaves the normal range), clamped above 88; NaN
 /// stays NaN.
@@ -41,19 +41,38 @@ pub(crate) fn exp4(x: F4) -> F4 {
     // Only the top needs clamping: below −87 the result is masked to 0 at the end, whatever
     // the reduction made of it. min with the constant first lets a NaN lane pass through.
     let xc = c(EXP_MAX).min_or(x);
-    let t = xc.mul(c(LOG2E)).add(c(MAGIC));
+    let t = xc.mul_add(c(LOG2E), c(MAGIC));
     // The low bits of t hold round(x log2 e) as a two's complement integer.
     let n_int = t.bits_sub(c(MAGIC));
     let n = t.sub(c(MAGIC));
-    let r = xc.sub(n.mul(c(LN2_HI))).sub(n.mul(c(LN2_LO)));
+    let r = n.mul_add(c(-LN2_LO), n.mul_add(c(-LN2_HI), xc));
     let r2 = r.mul(r);
     let r4 = r2.mul(r2);
-    let p01 = c(1.666_666_5e-1).mul(r).add(c(0.5));
-    let p23 = c(8.333_452e-3).mul(r).add(c(4.166_579_6e-2));
-    let p45 = c(1.987_569_1e-4).mul(r).add(c(1.398_199_9e-3));
-    let p = p01.add(p23.mul(r2)).add(p45.mul(r4));
-    let e = p.mul(r2).add(r).add(c(1.0));
+    let p01 = c(1.666_666_5e-1).mul_add(r, c(0.5));
+    let p23 = c(8.333_452e-3).mul_add(r, c(4.166_579_6e-2));
+    let p45 = c(1.987_569_1e-4).mul_add(r, c(1.398_199_9e-3));
+    let p = p45.mul_add(r4, p23.mul_add(r2, p01));
+    let e = p.mul_add(r2, r.add(c(1.0)));
     x.lt(c(EXP_MIN)).zero_or(e.mul(n_int.exp2()))
+}
+
+/// Below this exponent a Gaussian counts as 0 (e^−72 ≈ 5e-32 of its peak).
+const GAUSS_MIN: f32 = -72.0;
+
+/// e^x on four lanes for Gaussian exponents x ≤ 0, with values below e^−72 flushed to 0.
+/// Multiplying such a tail by another small factor (a weight, a second Gaussian, the
+/// projection) would give a subnormal float, and every subnormal result costs the CPU a
+/// microcode assist of a hundred cycles or more; 5e-32 of a peak is far below anything an
+/// image or a reference comparison can see.
+#[inline(always)]
+pub(crate) fn gauss4(x: F4) -> F4 {
+    x.lt(F4::splat(GAUSS_MIN)).zero_or(exp4(x))
+}
+
+/// [`gauss4`] per channel of a [`glam::Vec3A`] (the fourth lane idle).
+#[inline(always)]
+pub(crate) fn gauss3(x: glam::Vec3A) -> glam::Vec3A {
+    gauss4(F4::from_vec3a(x)).to_vec3a()
 }
 
 /// ln x per lane for positive, normal, finite x (the only inputs the model produces).
@@ -141,9 +160,9 @@ fn atan2_4_kernel(y: F4, x: F4, zero: M4) -> F4 {
     let t3 = t2.mul(t);
     let t4 = t2.mul(t2);
     // Estrin's scheme for the odd polynomial in t² (shallower than Horner's).
-    let p01 = c(1.997_771e-1).mul(t2).sub(c(3.333_295e-1));
-    let p23 = c(8.053_744_5e-2).mul(t2).sub(c(1.387_768_5e-1));
-    let q = p01.add(p23.mul(t4)).mul(t3).add(t);
+    let p01 = c(1.997_771e-1).mul_add(t2, c(-3.333_295e-1));
+    let p23 = c(8.053_744_5e-2).mul_add(t2, c(-1.387_768_5e-1));
+    let q = p23.mul_add(t4, p01).mul_add(t3, t);
     // The octant's offset and sign depend only on the comparisons, so they are ready long
     // before q: one add after the polynomial instead of three dependent selects.
     let swap = ay.gt(ax);
@@ -160,10 +179,10 @@ pub(crate) fn sin_quadrant(x: f32) -> f32 {
     // Estrin's scheme: x + x³ (s3 + s5 x² + x⁴ (s7 + s9 x²) + s11 x⁸).
     let x2 = x * x;
     let x4 = x2 * x2;
-    let p35 = 8.333_333e-3 * x2 - 1.666_666_7e-1; // 1/5!, −1/3!
-    let p79 = 2.755_731_9e-6 * x2 - 1.984_127e-4; // 1/9!, −1/7!
-    let p = p35 + x4 * p79 + (x4 * x4) * -2.505_210_8e-8; // −1/11!
-    p * (x2 * x) + x
+    let p35 = fused(8.333_333e-3, x2, -1.666_666_7e-1); // 1/5!, −1/3!
+    let p79 = fused(2.755_731_9e-6, x2, -1.984_127e-4); // 1/9!, −1/7!
+    let p = fused(x4 * x4, -2.505_210_8e-8, fused(x4, p79, p35)); // −1/11!
+    fused(p, x2 * x, x)
 }
 
 /// asin x on four lanes for x in [−1, 1] (Cephes' `asinf`, its polynomial by Estrin's
@@ -173,14 +192,14 @@ pub(crate) fn asin4(x: F4) -> F4 {
     let c = F4::splat;
     let a = x.abs().min_or(c(1.0));
     let far = a.gt(c(0.5));
-    let zf = c(0.5).mul(c(1.0).sub(a));
+    let zf = c(-0.5).mul_add(a, c(0.5));
     let z = far.select(zf, a.mul(a));
     let w = far.select(zf.sqrt(), a);
     let z2 = z.mul(z);
-    let p01 = c(7.495_300_3e-2).mul(z).add(c(1.666_675_2e-1));
-    let p23 = c(2.418_131_2e-2).mul(z).add(c(4.547_002_6e-2));
-    let p = p01.add(p23.mul(z2)).add(c(4.216_32e-2).mul(z2.mul(z2)));
-    let r = p.mul(z).mul(w).add(w);
+    let p01 = c(7.495_300_3e-2).mul_add(z, c(1.666_675_2e-1));
+    let p23 = c(2.418_131_2e-2).mul_add(z, c(4.547_002_6e-2));
+    let p = c(4.216_32e-2).mul_add(z2.mul(z2), p23.mul_add(z2, p01));
+    let r = p.mul(z).mul_add(w, w);
     let r = far.select(c(std::f32::consts::FRAC_PI_2).sub(r.add(r)), r);
     r.copysign(x)
 }

@@ -25,9 +25,25 @@ mod sse {
         pub(crate) fn splat(v: f32) -> F4 {
             F4(unsafe { _mm_set1_ps(v) })
         }
+        /// From four lanes built in registers (an array that went through memory would be
+        /// written by four scalar stores and read by one vector load, which cannot forward).
+        #[inline(always)]
+        pub(crate) fn new(a: f32, b: f32, c: f32, d: f32) -> F4 {
+            F4(unsafe { _mm_setr_ps(a, b, c, d) })
+        }
         #[inline(always)]
         pub(crate) fn from_array(a: [f32; 4]) -> F4 {
-            F4(unsafe { _mm_loadu_ps(a.as_ptr()) })
+            F4::new(a[0], a[1], a[2], a[3])
+        }
+        /// The three channels of a Vec3A (already an SSE register) and its idle fourth lane.
+        #[inline(always)]
+        pub(crate) fn from_vec3a(v: glam::Vec3A) -> F4 {
+            F4(v.into())
+        }
+        /// The first three lanes.
+        #[inline(always)]
+        pub(crate) fn to_vec3a(self) -> glam::Vec3A {
+            self.0.into()
         }
         #[inline(always)]
         pub(crate) fn to_array(self) -> [f32; 4] {
@@ -50,6 +66,14 @@ mod sse {
         #[inline(always)]
         pub(crate) fn div(self, o: F4) -> F4 {
             F4(unsafe { _mm_div_ps(self.0, o.0) })
+        }
+        /// self·a + b, fused (one rounding) where the CPU has FMA.
+        #[inline(always)]
+        pub(crate) fn mul_add(self, a: F4, b: F4) -> F4 {
+            #[cfg(target_feature = "fma")]
+            return F4(unsafe { _mm_fmadd_ps(self.0, a.0, b.0) });
+            #[cfg(not(target_feature = "fma"))]
+            return self.mul(a).add(b);
         }
         #[inline(always)]
         pub(crate) fn sqrt(self) -> F4 {
@@ -182,8 +206,17 @@ mod portable {
         pub(crate) fn splat(v: f32) -> F4 {
             F4([v; 4])
         }
+        pub(crate) fn new(a: f32, b: f32, c: f32, d: f32) -> F4 {
+            F4([a, b, c, d])
+        }
         pub(crate) fn from_array(a: [f32; 4]) -> F4 {
             F4(a)
+        }
+        pub(crate) fn from_vec3a(v: glam::Vec3A) -> F4 {
+            F4([v.x, v.y, v.z, 0.0])
+        }
+        pub(crate) fn to_vec3a(self) -> glam::Vec3A {
+            glam::Vec3A::new(self.0[0], self.0[1], self.0[2])
         }
         pub(crate) fn to_array(self) -> [f32; 4] {
             self.0
@@ -199,6 +232,9 @@ mod portable {
         }
         pub(crate) fn div(self, o: F4) -> F4 {
             map(self, o, |a, b| a / b)
+        }
+        pub(crate) fn mul_add(self, a: F4, b: F4) -> F4 {
+            F4([0, 1, 2, 3].map(|l| super::fused(self.0[l], a.0[l], b.0[l])))
         }
         pub(crate) fn sqrt(self) -> F4 {
             F4(self.0.map(f32::sqrt))
@@ -261,6 +297,16 @@ mod portable {
     }
 }
 
+/// a·b + c, fused (one rounding) where the CPU has FMA; without it `f32::mul_add` would be a
+/// slow library call, so the two roundings are kept.
+#[inline(always)]
+pub(crate) fn fused(a: f32, b: f32, c: f32) -> f32 {
+    #[cfg(target_feature = "fma")]
+    return a.mul_add(b, c);
+    #[cfg(not(target_feature = "fma"))]
+    return a * b + c;
+}
+
 #[cfg(not(target_arch = "x86_64"))]
 pub(crate) use portable::{F4, M4};
 #[cfg(target_arch = "x86_64")]
@@ -317,6 +363,11 @@ mod tests {
                 same(sx.sub(sy).to_array(), px.sub(py).to_array(), "sub");
                 same(sx.mul(sy).to_array(), px.mul(py).to_array(), "mul");
                 same(sx.div(sy).to_array(), px.div(py).to_array(), "div");
+                same(
+                    sx.mul_add(sy, sx).to_array(),
+                    px.mul_add(py, px).to_array(),
+                    "mul_add",
+                );
                 same(sx.sqrt().to_array(), px.sqrt().to_array(), "sqrt");
                 same(sx.max_or(sy).to_array(), px.max_or(py).to_array(), "max_or");
                 same(sx.min_or(sy).to_array(), px.min_or(py).to_array(), "min_or");

@@ -43,8 +43,9 @@ fn blonde_matches_reference_within_1e4() {
         for (k, g) in got.iter().enumerate() {
             for c in 0..3 {
                 let w = want[3 * k + c];
-                // Values below 1e-30 are float underflow noise in either implementation.
-                let err = (f64::from(g[c]) - w).abs() / w.abs().max(1e-30);
+                // Tiny values are underflow noise in either implementation, and tress flushes
+                // Gaussian tails below e^-72 of their peak to 0 (they would be subnormal).
+                let err = (f64::from(g[c]) - w).abs() / w.abs().max(1e-24);
                 worst = worst.max(err);
                 assert!(
                     err < 1e-4,
