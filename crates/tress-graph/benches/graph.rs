@@ -60,6 +60,16 @@ fn benches(c: &mut Criterion) {
     assert!(!varying.is_constant());
     let ctxs = contexts();
     let mut i = 0usize;
+    // The renderer's path (the target's figure): one reusable scratch, every point evaluated
+    // in it, in an order that changes strand every 16 points.
+    let mut scratch = varying.scratch();
+    c.bench_function("material_in_varying_10_maps", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let m = varying.material_in(&mut scratch, black_box(&ctxs[i]));
+            black_box(m);
+        })
+    });
     c.bench_function("material_at_varying_10_maps", |b| {
         b.iter(|| {
             i = (i + 1) & 1023;

@@ -23,22 +23,26 @@ fn contexts() -> Vec<ShadingContext> {
 fn main() {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(100_000);
-    // `split`: the renderer's path, strand values once per strand (16 points each here).
-    let split = args.next().is_some_and(|a| a == "split");
+    // `scratch` (default): the renderer's path, `material_in` with one reusable scratch;
+    // `value`: `material_at`; `split`: strand values once per strand (16 points each here).
+    let mode = args.next().unwrap_or_else(|| "scratch".into());
     let c = compile(&load_str(VARYING, "profile").unwrap(), Path::new(".")).unwrap();
     eprint!("{}", c.summary());
     let ctxs = contexts();
     let mut acc = 0.0f32;
     let mut strand = c.strand_values(&ctxs[0]);
+    let mut scratch = c.scratch();
     for k in 0..n {
         let ctx = black_box(&ctxs[k & 1023]);
-        let m = if split {
-            if k & 15 == 0 {
-                strand = c.strand_values(ctx);
+        let m = match mode.as_str() {
+            "split" => {
+                if k & 15 == 0 {
+                    strand = c.strand_values(ctx);
+                }
+                c.material_at_with(&strand, ctx)
             }
-            c.material_at_with(&strand, ctx)
-        } else {
-            c.material_at(ctx)
+            "value" => c.material_at(ctx),
+            _ => *c.material_in(&mut scratch, ctx),
         };
         if let tress_shading::material::Material::Afc(m) = m {
             acc += m.single.tt.color.x;

@@ -6,6 +6,11 @@
 //! patches writing registers into fields of a copy of the template. Per shading point that is
 //! one match per op and per patch: no allocation, no hash lookup, no dynamic dispatch.
 //!
+//! [`CompiledMaterial::material_in`] runs the whole program in a caller-owned
+//! [`MaterialScratch`] instead: its registers hold the constants and its material the template
+//! from the start, and every point writes the same varying registers and slots, so nothing is
+//! copied per point. That is the renderer's path.
+//!
 //! The program is also split in a per-strand part (ops and patches that read only the strand
 //! id and root UV) and a per-point part. A renderer that shades many points of one strand may
 //! call [`CompiledMaterial::strand_values`] once per strand and
@@ -21,6 +26,7 @@ use glam::{Vec2, Vec3, Vec3A};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{AfcMaterial, MultipleParams};
@@ -770,6 +776,9 @@ impl<T: Copy> Lowered<T> {
 #[derive(Clone, Debug, Default, PartialEq)]
 struct AfcPatches {
     single: Vec<Lowered<Slot>>,
+    /// Single-set patches also write the multiple set (linked coupling, in place of copying
+    /// the whole lobe set after the patches).
+    mirror: bool,
     multiple: Vec<Lowered<Slot>>,
     dual: Vec<Lowered<Field>>,
 }
@@ -896,6 +905,21 @@ impl StrandValues {
     }
 }
 
+/// Source of [`CompiledMaterial`] ids.
+static NEXT_MATERIAL_ID: AtomicU64 = AtomicU64::new(1);
+
+/// Reusable evaluation state for one [`CompiledMaterial`] (from
+/// [`CompiledMaterial::scratch`]): the register file with its constants written once and a
+/// material initialised from the template once. Every point writes the same varying registers
+/// and material slots, so [`CompiledMaterial::material_in`] writes only those: no per-point
+/// copy of the register file or of the template. One per thread (or per tile).
+#[derive(Clone, Debug)]
+pub struct MaterialScratch {
+    owner: u64,
+    regs: Box<[Vec3A]>,
+    material: Material,
+}
+
 /// A compiled material graph: a constant-folded template and the per-point program.
 #[derive(Clone, Debug)]
 pub struct CompiledMaterial {
@@ -909,6 +933,11 @@ pub struct CompiledMaterial {
     strand: Plan,
     /// The part that varies along the strand.
     point: Plan,
+    /// The whole program for a [`MaterialScratch`]: with linked coupling the single-set
+    /// patches also write the multiple set (the scratch's material is never re-copied).
+    direct: Plan,
+    /// Tells this material's scratches from other materials' (clones share it: same program).
+    id: u64,
     /// With linked coupling the multiple-scattering lobes mirror the single set per point.
     mirror_lobes: bool,
     textures: Vec<Arc<Texture>>,
@@ -941,6 +970,54 @@ impl CompiledMaterial {
     #[inline(never)]
     fn varying_onto(&self, ctx: &ShadingContext, m: &mut Material) {
         self.eval(&self.full, &self.init, ctx, m);
+    }
+
+    /// A fresh evaluation state for [`CompiledMaterial::material_in`].
+    pub fn scratch(&self) -> MaterialScratch {
+        MaterialScratch {
+            owner: self.id,
+            regs: self.init.clone().into_boxed_slice(),
+            material: self.template,
+        }
+    }
+
+    /// The material at a shading point, evaluated in `scratch` (bit-identical to
+    /// [`CompiledMaterial::material_at`], without its copies): the fast path for renderers.
+    /// A scratch made by another material is re-initialised for this one.
+    #[inline]
+    pub fn material_in<'s>(
+        &self,
+        scratch: &'s mut MaterialScratch,
+        ctx: &ShadingContext,
+    ) -> &'s Material {
+        if scratch.owner != self.id {
+            *scratch = self.scratch();
+        }
+        if !self.is_constant() {
+            self.scratch_onto(ctx, scratch);
+        }
+        &scratch.material
+    }
+
+    #[inline(never)]
+    fn scratch_onto(&self, ctx: &ShadingContext, scratch: &mut MaterialScratch) {
+        let MaterialScratch { regs, material, .. } = scratch;
+        macro_rules! run_direct {
+            ($n:literal) => {
+                if let Ok(r) = <&mut [Vec3A; $n]>::try_from(&mut regs[..]) {
+                    self.eval_into(&self.direct, ctx, r, material);
+                }
+            };
+        }
+        match regs.len() {
+            16 => run_direct!(16),
+            32 => run_direct!(32),
+            64 => run_direct!(64),
+            128 => run_direct!(128),
+            256 => run_direct!(256),
+            512 => run_direct!(512),
+            _ => run_direct!(1024),
+        }
     }
 
     /// The per-strand part of the evaluation for the strand of `ctx` (its `strand` and
@@ -1052,8 +1129,19 @@ impl CompiledMaterial {
         match m {
             Material::Afc(a) => {
                 let lp = &plan.afc;
-                for p in &lp.single {
-                    write_slot(&mut a.single, p.target, p.value(regs));
+                match (&mut a.multiple, lp.mirror) {
+                    (Some(mp), true) => {
+                        for p in &lp.single {
+                            let v = p.value(regs);
+                            write_slot(&mut a.single, p.target, v);
+                            write_slot(&mut mp.lobes, p.target, v);
+                        }
+                    }
+                    _ => {
+                        for p in &lp.single {
+                            write_slot(&mut a.single, p.target, p.value(regs));
+                        }
+                    }
                 }
                 if let Some(mp) = &mut a.multiple {
                     for p in &lp.multiple {
@@ -1727,6 +1815,8 @@ impl<'a, 'd> Compiler<'a, 'd> {
             Plan::select(&self.ops, &self.op_per_point, &self.patches, afc, keep)
         };
         let (full, strand, point) = (plan(|_| true), plan(|pp| !pp), plan(|pp| pp));
+        let mut direct = full.clone();
+        direct.afc.mirror = mirror_lobes;
         Ok(CompiledMaterial {
             name: self.an.doc.name.clone(),
             template: m,
@@ -1734,6 +1824,8 @@ impl<'a, 'd> Compiler<'a, 'd> {
             full,
             strand,
             point,
+            direct,
+            id: NEXT_MATERIAL_ID.fetch_add(1, Ordering::Relaxed),
             patches: self.patches,
             mirror_lobes,
             textures: self.textures,

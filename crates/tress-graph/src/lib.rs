@@ -17,8 +17,8 @@ mod texture;
 mod validate;
 
 pub use compile::{
-    compile, compile_file, CompiledMaterial, MaterialInput, ShadingContext, StrandValues,
-    Variation, GLINT_ANGLE_STEP_DEG,
+    compile, compile_file, CompiledMaterial, MaterialInput, MaterialScratch, ShadingContext,
+    StrandValues, Variation, GLINT_ANGLE_STEP_DEG,
 };
 pub use diag::{Diagnostic, Diagnostics};
 pub use doc::{

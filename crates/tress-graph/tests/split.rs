@@ -1,5 +1,6 @@
-//! The per-strand / per-point split (`strand_values` + `material_at_with`) gives exactly what
-//! `material_at` gives, for every shipped graph and for graphs using every map node.
+//! The per-strand / per-point split (`strand_values` + `material_at_with`) and evaluation in a
+//! reused scratch (`material_in`) give exactly what `material_at` gives, for every shipped
+//! graph and for graphs using every map node.
 
 mod common;
 
@@ -32,6 +33,8 @@ fn strands() -> Vec<Vec<ShadingContext>> {
 }
 
 fn check(name: &str, c: &CompiledMaterial) {
+    // One scratch for every point of every strand, as a renderer's tile uses it.
+    let mut scratch = c.scratch();
     for points in strands() {
         let sv = c.strand_values(&points[0]);
         for ctx in &points {
@@ -40,6 +43,11 @@ fn check(name: &str, c: &CompiledMaterial) {
             assert!(
                 same(&whole, &split),
                 "{name} at {ctx:?}:\n{whole:?}\n{split:?}"
+            );
+            let direct = c.material_in(&mut scratch, ctx);
+            assert!(
+                same(&whole, direct),
+                "{name} in scratch at {ctx:?}:\n{whole:?}\n{direct:?}"
             );
             if c.variation() != Variation::PerPoint {
                 assert!(
@@ -133,6 +141,13 @@ fn per_strand_values_differ_between_strands_and_foreign_values_fall_back() {
     let foreign = other.strand_values(&ctx(1));
     assert!(same(
         &c.material_at_with(&foreign, &ctx(2)),
+        &c.material_at(&ctx(2))
+    ));
+    // So is a scratch of another material: it is re-initialised for this one.
+    let mut scratch = other.scratch();
+    other.material_in(&mut scratch, &ctx(3));
+    assert!(same(
+        c.material_in(&mut scratch, &ctx(2)),
         &c.material_at(&ctx(2))
     ));
 }

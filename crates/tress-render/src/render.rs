@@ -10,8 +10,8 @@ use tress_shading::Rgb;
 
 use crate::dom::DeepOpacityMap;
 use crate::ext::{
-    CompiledMaterial, Ellipsoid, Material, ShadeSample, Shader, ShadingContext, StrandSet,
-    TableCache,
+    CompiledMaterial, Ellipsoid, Material, MaterialScratch, ShadeSample, Shader, ShadingContext,
+    StrandSet, TableCache,
 };
 use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair};
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
@@ -85,9 +85,17 @@ impl<'a> Shading<'a> {
         }
     }
 
+    /// A material evaluation state for one tile's points (see [`Shading::shade`]).
+    fn scratch(&self) -> MaterialScratch {
+        self.material.scratch()
+    }
+
     /// Radiance toward `wo` (world) of the hair point, summed over the lights, per lobe.
+    /// `scratch` comes from [`Shading::scratch`]: a varying material is evaluated in it.
+    #[allow(clippy::too_many_arguments)]
     fn shade(
         &self,
+        scratch: &mut MaterialScratch,
         ctx: &ShadingContext,
         tangent: Vec3,
         wo: Vec3,
@@ -99,7 +107,7 @@ impl<'a> Shading<'a> {
         let shader = match &self.constant {
             Some(s) => s,
             None => {
-                owned = Shader::new(&self.material.material_at(ctx), self.cache);
+                owned = Shader::new(self.material.material_in(scratch, ctx), self.cache);
                 &owned
             }
         };
@@ -686,6 +694,7 @@ fn shade_tile(
         };
         p.scene.lights.len()
     ];
+    let mut scratch = p.shading.scratch();
     for i in 0..npx {
         let n = count[i] as usize;
         if n == 0 {
@@ -738,7 +747,9 @@ fn shade_tile(
                     position: pos,
                 };
                 let wo = (view.eye - pos).normalize_or(-view.fwd);
-                let s = p.shading.shade(&ctx, tan, wo, f.h, f.h_half, &lights);
+                let s = p
+                    .shading
+                    .shade(&mut scratch, &ctx, tan, wo, f.h, f.h_half, &lights);
                 out.lobes.r += s.r * wgt;
                 out.lobes.tt += s.tt * wgt;
                 out.lobes.trt += s.trt * wgt;
