@@ -17,6 +17,9 @@
 //! [`CompiledMaterial::material_at_with`] per point (bit-identical to `material_at`, which
 //! stays the simple entry point); the values must come from the same compiled material.
 
+mod direct;
+mod range;
+
 use crate::diag::{Diagnostic, Diagnostics};
 use crate::doc::{Document, InputValue, NodeDoc};
 use crate::registry::{DefaultValue, InputDef, LobeKind, NodeType};
@@ -272,7 +275,15 @@ fn value_noise(p: Vec3, seed: u32, octaves: u32) -> f32 {
         let d = q - f;
         let w = d * d * (Vec3::splat(3.0) - 2.0 * d);
         let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
-        let c = |dx, dy, dz| lattice(s, x + dx, y + dy, z + dz);
+        // Wrapping: huge coordinates saturate the casts at i32::MAX (no overflow panic).
+        let c = |dx: i32, dy: i32, dz: i32| {
+            lattice(
+                s,
+                x.wrapping_add(dx),
+                y.wrapping_add(dy),
+                z.wrapping_add(dz),
+            )
+        };
         let x00 = c(0, 0, 0) + (c(1, 0, 0) - c(0, 0, 0)) * w.x;
         let x10 = c(0, 1, 0) + (c(1, 1, 0) - c(0, 1, 0)) * w.x;
         let x01 = c(0, 0, 1) + (c(1, 0, 1) - c(0, 0, 1)) * w.x;
@@ -770,6 +781,17 @@ impl<T: Copy> Lowered<T> {
         let c = v.clamp(self.lo, self.hi);
         Vec3A::select(v.is_finite_mask(), c, self.fallback).into()
     }
+
+    /// [`Lowered::value`], or the bare register when `CHECK` is off (range analysis proved
+    /// the clamp and the fallback leave it unchanged).
+    #[inline(always)]
+    fn value_if<const CHECK: bool, const N: usize>(&self, regs: &[Vec3A; N]) -> Vec3 {
+        if CHECK {
+            self.value(regs)
+        } else {
+            self.reg.get(regs).into()
+        }
+    }
 }
 
 /// The patches of an AFC material split by destination, so each loop is one flat match.
@@ -784,6 +806,33 @@ struct AfcPatches {
 }
 
 impl AfcPatches {
+    /// Writes the patches into `a`, each one jump to its field.
+    #[inline(always)]
+    fn apply<const CHECK: bool, const N: usize>(&self, a: &mut AfcMaterial, regs: &[Vec3A; N]) {
+        match (&mut a.multiple, self.mirror) {
+            (Some(mp), true) => {
+                for p in &self.single {
+                    let v = p.value_if::<CHECK, N>(regs);
+                    write_slot(&mut a.single, p.target, v);
+                    write_slot(&mut mp.lobes, p.target, v);
+                }
+            }
+            _ => {
+                for p in &self.single {
+                    write_slot(&mut a.single, p.target, p.value_if::<CHECK, N>(regs));
+                }
+            }
+        }
+        if let Some(mp) = &mut a.multiple {
+            for p in &self.multiple {
+                write_slot(&mut mp.lobes, p.target, p.value_if::<CHECK, N>(regs));
+            }
+            for p in &self.dual {
+                write_dual(mp, p.target, p.value_if::<CHECK, N>(regs));
+            }
+        }
+    }
+
     fn lower(patches: &[Patch]) -> Self {
         let mut out = AfcPatches::default();
         for p in patches {
@@ -837,6 +886,9 @@ fn variation(flags: u8) -> Variation {
 
 /// The register file sizes run from the stack (powers of two: see [`R::get`]).
 const SIZE_CLASSES: [usize; 7] = [16, 32, 64, 128, 256, 512, 1024];
+/// The smallest register file of a [`MaterialScratch`]: 256 registers (4 KiB, allocated once
+/// per scratch) make every index a byte.
+const SCRATCH_MIN_REGS: usize = 256;
 /// Registers of the compile-time file (constants and folded values included).
 const MAX_COMPILE_REGS: usize = 4096;
 
@@ -905,6 +957,15 @@ impl StrandValues {
     }
 }
 
+/// A scratch evaluation's AFC patches on a context the range analysis covers.
+#[derive(Clone, Debug)]
+struct FastPatches {
+    /// Proved to pass their clamp and finiteness check unchanged: written as they are.
+    exact: AfcPatches,
+    /// The others, checked.
+    checked: AfcPatches,
+}
+
 /// Source of [`CompiledMaterial`] ids.
 static NEXT_MATERIAL_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -936,6 +997,10 @@ pub struct CompiledMaterial {
     /// The whole program for a [`MaterialScratch`]: with linked coupling the single-set
     /// patches also write the multiple set (the scratch's material is never re-copied).
     direct: Plan,
+    /// The whole program for a [`MaterialScratch`], constant operands specialised.
+    dops: Vec<direct::DOp>,
+    /// `direct`'s AFC patches split by what range analysis proved (None: nothing proved).
+    fast: Option<Box<FastPatches>>,
     /// Tells this material's scratches from other materials' (clones share it: same program).
     id: u64,
     /// With linked coupling the multiple-scattering lobes mirror the single set per point.
@@ -974,9 +1039,14 @@ impl CompiledMaterial {
 
     /// A fresh evaluation state for [`CompiledMaterial::material_in`].
     pub fn scratch(&self) -> MaterialScratch {
+        let mut regs = self.init.clone();
+        if !regs.is_empty() && regs.len() < SCRATCH_MIN_REGS {
+            // Indices then fit a byte: each register access is one byte load, no mask.
+            regs.resize(SCRATCH_MIN_REGS, Vec3A::ZERO);
+        }
         MaterialScratch {
             owner: self.id,
-            regs: self.init.clone().into_boxed_slice(),
+            regs: regs.into_boxed_slice(),
             material: self.template,
         }
     }
@@ -1005,16 +1075,12 @@ impl CompiledMaterial {
         macro_rules! run_direct {
             ($n:literal) => {
                 if let Ok(r) = <&mut [Vec3A; $n]>::try_from(&mut regs[..]) {
-                    self.eval_into(&self.direct, ctx, r, material);
+                    self.run_direct(ctx, r, material);
                 }
             };
         }
         match regs.len() {
-            16 => run_direct!(16),
-            32 => run_direct!(32),
-            64 => run_direct!(64),
-            128 => run_direct!(128),
-            256 => run_direct!(256),
+            SCRATCH_MIN_REGS => run_direct!(256),
             512 => run_direct!(512),
             _ => run_direct!(1024),
         }
@@ -1125,39 +1191,42 @@ impl CompiledMaterial {
         for op in &plan.ops {
             run(op, regs, ctx, &self.textures);
         }
-        // Match the material once, then each patch is one jump to its field.
+        Self::apply_patches(plan, regs, m);
+    }
+
+    /// Writes `plan`'s patches into `m` (matching the material once).
+    #[inline(always)]
+    fn apply_patches<const N: usize>(plan: &Plan, regs: &[Vec3A; N], m: &mut Material) {
         match m {
-            Material::Afc(a) => {
-                let lp = &plan.afc;
-                match (&mut a.multiple, lp.mirror) {
-                    (Some(mp), true) => {
-                        for p in &lp.single {
-                            let v = p.value(regs);
-                            write_slot(&mut a.single, p.target, v);
-                            write_slot(&mut mp.lobes, p.target, v);
-                        }
-                    }
-                    _ => {
-                        for p in &lp.single {
-                            write_slot(&mut a.single, p.target, p.value(regs));
-                        }
-                    }
-                }
-                if let Some(mp) = &mut a.multiple {
-                    for p in &lp.multiple {
-                        write_slot(&mut mp.lobes, p.target, p.value(regs));
-                    }
-                    for p in &lp.dual {
-                        write_dual(mp, p.target, p.value(regs));
-                    }
-                }
-            }
+            Material::Afc(a) => plan.afc.apply::<true, N>(a, regs),
             Material::Physical { .. } => {
                 for p in &plan.physical {
                     write_field(m, p.field, p.value(regs));
                 }
             }
         }
+    }
+
+    /// The whole program in a scratch's registers: on a context the range analysis covers,
+    /// the patches it proved exact skip their checks.
+    #[inline(always)]
+    fn run_direct<const N: usize>(
+        &self,
+        ctx: &ShadingContext,
+        regs: &mut [Vec3A; N],
+        m: &mut Material,
+    ) {
+        for op in &self.dops {
+            direct::run_direct_op(op, regs, ctx, &self.textures);
+        }
+        if let (Some(fast), Material::Afc(a)) = (&self.fast, &mut *m) {
+            if range::context_is_covered(ctx) {
+                fast.exact.apply::<false, N>(a, regs);
+                fast.checked.apply::<true, N>(a, regs);
+                return;
+            }
+        }
+        Self::apply_patches(&self.direct, regs, m);
     }
 
     /// The material when it is constant.
@@ -1815,8 +1884,28 @@ impl<'a, 'd> Compiler<'a, 'd> {
             Plan::select(&self.ops, &self.op_per_point, &self.patches, afc, keep)
         };
         let (full, strand, point) = (plan(|_| true), plan(|pp| !pp), plan(|pp| pp));
-        let mut direct = full.clone();
+        // The scratch program runs `dops`; `direct` holds its patches only.
+        let mut direct = Plan {
+            ops: Vec::new(),
+            ..full.clone()
+        };
         direct.afc.mirror = mirror_lobes;
+        let dops = direct::lower(&self.ops, &init, &self.patches);
+        let ranges = range::analyze(&self.ops, &init);
+        let (exact, checked): (Vec<Patch>, Vec<Patch>) = self
+            .patches
+            .iter()
+            .partition(|p| range::patch_is_exact(p, &ranges));
+        let fast = (afc && !exact.is_empty()).then(|| {
+            let lower = |ps: &[Patch]| AfcPatches {
+                mirror: mirror_lobes,
+                ..AfcPatches::lower(ps)
+            };
+            Box::new(FastPatches {
+                exact: lower(&exact),
+                checked: lower(&checked),
+            })
+        });
         Ok(CompiledMaterial {
             name: self.an.doc.name.clone(),
             template: m,
@@ -1825,6 +1914,8 @@ impl<'a, 'd> Compiler<'a, 'd> {
             strand,
             point,
             direct,
+            dops,
+            fast,
             id: NEXT_MATERIAL_ID.fetch_add(1, Ordering::Relaxed),
             patches: self.patches,
             mirror_lobes,

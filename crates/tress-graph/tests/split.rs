@@ -14,22 +14,50 @@ fn same(a: &Material, b: &Material) -> bool {
     format!("{a:?}") == format!("{b:?}")
 }
 
-/// Points along several strands (including t outside [0, 1] and UVs outside [0, 1]).
+/// Points along several strands (including t outside [0, 1], UVs outside [0, 1], and a
+/// strand of non-finite values: the scratch path's range checks must not be fooled).
 fn strands() -> Vec<Vec<ShadingContext>> {
-    (0..40u32)
-        .map(|s| {
-            let strand = s.wrapping_mul(2_654_435_761);
-            let root_uv = Vec2::new(s as f32 * 0.37 - 3.0, (s % 7) as f32 / 7.0);
-            (0..12)
-                .map(|k| ShadingContext {
-                    strand,
-                    t: k as f32 / 10.0 - 0.05,
-                    root_uv,
-                    position: Vec3::new(k as f32, s as f32, 0.5),
-                })
-                .collect()
+    let odd = [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        -0.0,
+        1e30,
+        -1e30,
+    ];
+    // One strand with odd t, and strands (of two points) with an odd root UV.
+    let mut out: Vec<Vec<ShadingContext>> = vec![odd
+        .iter()
+        .map(|&t| ShadingContext {
+            strand: 5,
+            t,
+            root_uv: Vec2::new(0.5, 0.5),
+            ..Default::default()
         })
-        .collect()
+        .collect()];
+    out.extend(odd.iter().enumerate().map(|(k, &x)| {
+        [0.25, 0.75]
+            .map(|t| ShadingContext {
+                strand: 6 + k as u32,
+                t,
+                root_uv: Vec2::new(x, 0.25),
+                ..Default::default()
+            })
+            .to_vec()
+    }));
+    out.extend((0..40u32).map(|s| {
+        let strand = s.wrapping_mul(2_654_435_761);
+        let root_uv = Vec2::new(s as f32 * 0.37 - 3.0, (s % 7) as f32 / 7.0);
+        (0..12)
+            .map(|k| ShadingContext {
+                strand,
+                t: k as f32 / 10.0 - 0.05,
+                root_uv,
+                position: Vec3::new(k as f32, s as f32, 0.5),
+            })
+            .collect()
+    }));
+    out
 }
 
 fn check(name: &str, c: &CompiledMaterial) {
@@ -125,6 +153,11 @@ fn split_matches_material_at_for_every_map_node() {
     assert_eq!(per_strand.variation(), Variation::PerStrand);
     check("per strand", &per_strand);
     check("physical", &compiled(PHYSICAL));
+    // The benchmark's graph (specialised remap of t, mix with constants, hsv, glint noise).
+    check(
+        "bench varying",
+        &compiled(include_str!("../benches/varying.json")),
+    );
 }
 
 #[test]
