@@ -103,6 +103,15 @@ fn benches(c: &mut Criterion) {
             constant.material_at(black_box(&ctxs[i]))
         })
     });
+    // The renderer's path on a constant graph: a check and a reference, nothing per point.
+    let mut constant_scratch = constant.scratch();
+    c.bench_function("material_in_constant", |b| {
+        b.iter(|| {
+            i = (i + 1) & 1023;
+            let m = constant.material_in(&mut constant_scratch, black_box(&ctxs[i]));
+            black_box(m);
+        })
+    });
     // Calibration: the bare cost of producing a Material value (what a constant graph pays
     // through `material_at`); `constant_material()` hands out a reference for free.
     let template = *constant.constant_material().unwrap();

@@ -654,6 +654,8 @@ enum Slot {
     TtAzimuthalWidth,
     AngleMin,
     AngleMax,
+    /// Both glint angles from one register (`glint_noise`'s angle linked to both).
+    AngleBoth,
     Seed,
 }
 
@@ -710,6 +712,10 @@ fn write_slot(p: &mut AfcParams, s: Slot, v: Vec3) {
         Slot::TtAzimuthalWidth => p.tt.azimuthal_width = x,
         Slot::AngleMin => p.glints.angle_min = x,
         Slot::AngleMax => p.glints.angle_max = x,
+        Slot::AngleBoth => {
+            p.glints.angle_min = x;
+            p.glints.angle_max = x;
+        }
         Slot::Seed => p.seed = x as u32,
     }
 }
@@ -806,6 +812,10 @@ struct AfcPatches {
 }
 
 impl AfcPatches {
+    fn is_empty(&self) -> bool {
+        self.single.is_empty() && self.multiple.is_empty() && self.dual.is_empty()
+    }
+
     /// Writes the patches into `a`, each one jump to its field.
     #[inline(always)]
     fn apply<const CHECK: bool, const N: usize>(&self, a: &mut AfcMaterial, regs: &[Vec3A; N]) {
@@ -964,6 +974,30 @@ struct FastPatches {
     exact: AfcPatches,
     /// The others, checked.
     checked: AfcPatches,
+    /// `checked` is not empty.
+    any_checked: bool,
+}
+
+/// Exact (unchecked) patches with the two glint angles written from one register as one
+/// patch: both fields get the same value as before, one dispatch instead of two.
+fn merge_angles(ps: &[Lowered<Slot>]) -> Vec<Lowered<Slot>> {
+    let of = |s: Slot| ps.iter().find(|p| p.target == s).map(|p| p.reg);
+    match (of(Slot::AngleMin), of(Slot::AngleMax)) {
+        (Some(a), Some(b)) if a == b => {
+            let mut out: Vec<Lowered<Slot>> = ps
+                .iter()
+                .filter(|p| p.target != Slot::AngleMax)
+                .copied()
+                .collect();
+            for p in &mut out {
+                if p.target == Slot::AngleMin {
+                    p.target = Slot::AngleBoth;
+                }
+            }
+            out
+        }
+        _ => ps.to_vec(),
+    }
 }
 
 /// Source of [`CompiledMaterial`] ids.
@@ -1222,7 +1256,9 @@ impl CompiledMaterial {
         if let (Some(fast), Material::Afc(a)) = (&self.fast, &mut *m) {
             if range::context_is_covered(ctx) {
                 fast.exact.apply::<false, N>(a, regs);
-                fast.checked.apply::<true, N>(a, regs);
+                if fast.any_checked {
+                    fast.checked.apply::<true, N>(a, regs);
+                }
                 return;
             }
         }
@@ -1901,9 +1937,14 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 mirror: mirror_lobes,
                 ..AfcPatches::lower(ps)
             };
+            let mut exact = lower(&exact);
+            exact.single = merge_angles(&exact.single);
+            exact.multiple = merge_angles(&exact.multiple);
+            let checked = lower(&checked);
             Box::new(FastPatches {
-                exact: lower(&exact),
-                checked: lower(&checked),
+                exact,
+                any_checked: !checked.is_empty(),
+                checked,
             })
         });
         Ok(CompiledMaterial {
