@@ -970,12 +970,111 @@ impl StrandValues {
 /// A scratch evaluation's AFC patches on a context the range analysis covers.
 #[derive(Clone, Debug)]
 struct FastPatches {
-    /// Proved to pass their clamp and finiteness check unchanged: written as they are.
+    /// The exact patches of the single set (the lobe set most graphs vary).
+    single: SlotTable,
+    /// The other patches proved to pass their clamp and finiteness check unchanged: written
+    /// as they are.
     exact: AfcPatches,
     /// The others, checked.
     checked: AfcPatches,
     /// `checked` is not empty.
     any_checked: bool,
+}
+
+/// Exact single-set patches as a table: which slots vary and the register of each. Writing
+/// them is one predictable branch per slot of the lobe set and a plain store per varying one,
+/// instead of a loop with a jump per patch.
+#[derive(Clone, Debug, PartialEq)]
+struct SlotTable {
+    /// Bit `k` set: slot `SLOTS[k]` is written from `reg[k]`.
+    mask: u32,
+    reg: [R; SLOTS.len()],
+}
+
+/// The slots a [`SlotTable`] covers, in its bit order.
+const SLOTS: [Slot; 19] = [
+    Slot::RColor,
+    Slot::TtColor,
+    Slot::TrtColor,
+    Slot::GlintsColor,
+    Slot::RIntensity,
+    Slot::TtIntensity,
+    Slot::TrtIntensity,
+    Slot::GlintsIntensity,
+    Slot::RShift,
+    Slot::TtShift,
+    Slot::TrtShift,
+    Slot::RWidth,
+    Slot::TtWidth,
+    Slot::TrtWidth,
+    Slot::GlintsAzimuthalWidth,
+    Slot::TtAzimuthalWidth,
+    Slot::AngleMin,
+    Slot::AngleMax,
+    Slot::Seed,
+];
+
+impl SlotTable {
+    /// The table of `ps` (exact patches, at most one per slot) and the patches it cannot hold.
+    fn build(ps: &[Lowered<Slot>]) -> (SlotTable, Vec<Lowered<Slot>>) {
+        let mut t = SlotTable {
+            mask: 0,
+            reg: [R(0); SLOTS.len()],
+        };
+        let mut rest = Vec::new();
+        for p in ps {
+            match SLOTS.iter().position(|&s| s == p.target) {
+                Some(k) if t.mask & (1 << k) == 0 => {
+                    t.mask |= 1 << k;
+                    t.reg[k] = p.reg;
+                }
+                _ => rest.push(*p),
+            }
+        }
+        (t, rest)
+    }
+
+    /// Writes the varying slots into `p`, and into `mirror` when `MIRROR` (linked coupling).
+    #[inline(always)]
+    fn apply<const MIRROR: bool, const N: usize>(
+        &self,
+        p: &mut AfcParams,
+        mut mirror: Option<&mut AfcParams>,
+        regs: &[Vec3A; N],
+    ) {
+        macro_rules! slot {
+            ($k:expr, $v:ident => $($field:ident).+ = $val:expr) => {
+                if self.mask & (1 << $k) != 0 {
+                    let $v: Vec3 = self.reg[$k].get(regs).into();
+                    p.$($field).+ = $val;
+                    if MIRROR {
+                        if let Some(m) = mirror.as_deref_mut() {
+                            m.$($field).+ = $val;
+                        }
+                    }
+                }
+            };
+        }
+        slot!(0, v => r.color = v);
+        slot!(1, v => tt.color = v);
+        slot!(2, v => trt.color = v);
+        slot!(3, v => glints.color = Some(v));
+        slot!(4, v => r.intensity = v.x);
+        slot!(5, v => tt.intensity = v.x);
+        slot!(6, v => trt.intensity = v.x);
+        slot!(7, v => glints.intensity = v.x);
+        slot!(8, v => r.shift = v.x);
+        slot!(9, v => tt.shift = v.x);
+        slot!(10, v => trt.shift = v.x);
+        slot!(11, v => r.width = v.x);
+        slot!(12, v => tt.width = v.x);
+        slot!(13, v => trt.width = v.x);
+        slot!(14, v => glints.azimuthal_width = v.x);
+        slot!(15, v => tt.azimuthal_width = v.x);
+        slot!(16, v => glints.angle_min = v.x);
+        slot!(17, v => glints.angle_max = v.x);
+        slot!(18, v => seed = v.x as u32);
+    }
 }
 
 /// Exact (unchecked) patches with the two glint angles written from one register as one
@@ -1255,6 +1354,13 @@ impl CompiledMaterial {
         }
         if let (Some(fast), Material::Afc(a)) = (&self.fast, &mut *m) {
             if range::context_is_covered(ctx) {
+                let AfcMaterial { single, multiple } = &mut *a;
+                let lobes = multiple.as_mut().map(|mp| &mut mp.lobes);
+                if fast.exact.mirror {
+                    fast.single.apply::<true, N>(single, lobes, regs);
+                } else {
+                    fast.single.apply::<false, N>(single, lobes, regs);
+                }
                 fast.exact.apply::<false, N>(a, regs);
                 if fast.any_checked {
                     fast.checked.apply::<true, N>(a, regs);
@@ -1938,10 +2044,12 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 ..AfcPatches::lower(ps)
             };
             let mut exact = lower(&exact);
-            exact.single = merge_angles(&exact.single);
+            let (single, rest) = SlotTable::build(&exact.single);
+            exact.single = rest;
             exact.multiple = merge_angles(&exact.multiple);
             let checked = lower(&checked);
             Box::new(FastPatches {
+                single,
                 exact,
                 any_checked: !checked.is_empty(),
                 checked,
