@@ -9,7 +9,12 @@
 //! [`CompiledMaterial::material_in`] runs the whole program in a caller-owned
 //! [`MaterialScratch`] instead: its registers hold the constants and its material the template
 //! from the start, and every point writes the same varying registers and slots, so nothing is
-//! copied per point. That is the renderer's path.
+//! copied per point. That is the renderer's path, and it runs a program lowered further:
+//! ops with constant operands specialised (`direct`: constants read from the instruction,
+//! arithmetic on constants alone done once, `strand_info` read from the context), and, on
+//! contexts with `t` and root UV in [0, 1], patches whose value range analysis (`range`)
+//! proves inside the hard range written without their clamp, single-set ones from a slot
+//! table. Every shortcut computes the same f32 operations, so results are bit-identical.
 //!
 //! The program is also split in a per-strand part (ops and patches that read only the strand
 //! id and root UV) and a per-point part. A renderer that shades many points of one strand may
