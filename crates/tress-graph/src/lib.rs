@@ -5,7 +5,11 @@
 //! ```text
 //! load_file / load_str ──► Document ──► validate (every error at once)
 //!                                   └─► compile ──► CompiledMaterial ──► material_at(ctx)
+//!                                                                   └─► material_in(scratch, ctx)
 //! ```
+//!
+//! `material_in` is the renderer's path: the same material, evaluated in a reusable
+//! `MaterialScratch` without per-point copies.
 //!
 //! No UI and no threads here; the editor and the renderer build on this API.
 
