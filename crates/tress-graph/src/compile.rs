@@ -6,11 +6,24 @@
 //! patches writing registers into fields of a copy of the template. Per shading point that is
 //! one match per op and per patch: no allocation, no hash lookup, no dynamic dispatch.
 //!
+//! [`CompiledMaterial::material_in`] runs the whole program in a caller-owned
+//! [`MaterialScratch`] instead: its registers hold the constants and its material the template
+//! from the start, and every point writes the same varying registers and slots, so nothing is
+//! copied per point. That is the renderer's path, and it runs a program lowered further:
+//! ops with constant operands specialised (`direct`: constants read from the instruction,
+//! arithmetic on constants alone done once, `strand_info` read from the context), and, on
+//! contexts with `t` and root UV in [0, 1], patches whose value range analysis (`range`)
+//! proves inside the hard range written without their clamp, single-set ones from a slot
+//! table. Every shortcut computes the same f32 operations, so results are bit-identical.
+//!
 //! The program is also split in a per-strand part (ops and patches that read only the strand
 //! id and root UV) and a per-point part. A renderer that shades many points of one strand may
 //! call [`CompiledMaterial::strand_values`] once per strand and
 //! [`CompiledMaterial::material_at_with`] per point (bit-identical to `material_at`, which
 //! stays the simple entry point); the values must come from the same compiled material.
+
+mod direct;
+mod range;
 
 use crate::diag::{Diagnostic, Diagnostics};
 use crate::doc::{Document, InputValue, NodeDoc};
@@ -21,6 +34,7 @@ use glam::{Vec2, Vec3, Vec3A};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{AfcMaterial, MultipleParams};
@@ -266,7 +280,15 @@ fn value_noise(p: Vec3, seed: u32, octaves: u32) -> f32 {
         let d = q - f;
         let w = d * d * (Vec3::splat(3.0) - 2.0 * d);
         let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
-        let c = |dx, dy, dz| lattice(s, x + dx, y + dy, z + dz);
+        // Wrapping: huge coordinates saturate the casts at i32::MAX (no overflow panic).
+        let c = |dx: i32, dy: i32, dz: i32| {
+            lattice(
+                s,
+                x.wrapping_add(dx),
+                y.wrapping_add(dy),
+                z.wrapping_add(dz),
+            )
+        };
         let x00 = c(0, 0, 0) + (c(1, 0, 0) - c(0, 0, 0)) * w.x;
         let x10 = c(0, 1, 0) + (c(1, 1, 0) - c(0, 1, 0)) * w.x;
         let x01 = c(0, 0, 1) + (c(1, 0, 1) - c(0, 0, 1)) * w.x;
@@ -637,6 +659,8 @@ enum Slot {
     TtAzimuthalWidth,
     AngleMin,
     AngleMax,
+    /// Both glint angles from one register (`glint_noise`'s angle linked to both).
+    AngleBoth,
     Seed,
 }
 
@@ -693,6 +717,10 @@ fn write_slot(p: &mut AfcParams, s: Slot, v: Vec3) {
         Slot::TtAzimuthalWidth => p.tt.azimuthal_width = x,
         Slot::AngleMin => p.glints.angle_min = x,
         Slot::AngleMax => p.glints.angle_max = x,
+        Slot::AngleBoth => {
+            p.glints.angle_min = x;
+            p.glints.angle_max = x;
+        }
         Slot::Seed => p.seed = x as u32,
     }
 }
@@ -764,17 +792,62 @@ impl<T: Copy> Lowered<T> {
         let c = v.clamp(self.lo, self.hi);
         Vec3A::select(v.is_finite_mask(), c, self.fallback).into()
     }
+
+    /// [`Lowered::value`], or the bare register when `CHECK` is off (range analysis proved
+    /// the clamp and the fallback leave it unchanged).
+    #[inline(always)]
+    fn value_if<const CHECK: bool, const N: usize>(&self, regs: &[Vec3A; N]) -> Vec3 {
+        if CHECK {
+            self.value(regs)
+        } else {
+            self.reg.get(regs).into()
+        }
+    }
 }
 
 /// The patches of an AFC material split by destination, so each loop is one flat match.
 #[derive(Clone, Debug, Default, PartialEq)]
 struct AfcPatches {
     single: Vec<Lowered<Slot>>,
+    /// Single-set patches also write the multiple set (linked coupling, in place of copying
+    /// the whole lobe set after the patches).
+    mirror: bool,
     multiple: Vec<Lowered<Slot>>,
     dual: Vec<Lowered<Field>>,
 }
 
 impl AfcPatches {
+    fn is_empty(&self) -> bool {
+        self.single.is_empty() && self.multiple.is_empty() && self.dual.is_empty()
+    }
+
+    /// Writes the patches into `a`, each one jump to its field.
+    #[inline(always)]
+    fn apply<const CHECK: bool, const N: usize>(&self, a: &mut AfcMaterial, regs: &[Vec3A; N]) {
+        match (&mut a.multiple, self.mirror) {
+            (Some(mp), true) => {
+                for p in &self.single {
+                    let v = p.value_if::<CHECK, N>(regs);
+                    write_slot(&mut a.single, p.target, v);
+                    write_slot(&mut mp.lobes, p.target, v);
+                }
+            }
+            _ => {
+                for p in &self.single {
+                    write_slot(&mut a.single, p.target, p.value_if::<CHECK, N>(regs));
+                }
+            }
+        }
+        if let Some(mp) = &mut a.multiple {
+            for p in &self.multiple {
+                write_slot(&mut mp.lobes, p.target, p.value_if::<CHECK, N>(regs));
+            }
+            for p in &self.dual {
+                write_dual(mp, p.target, p.value_if::<CHECK, N>(regs));
+            }
+        }
+    }
+
     fn lower(patches: &[Patch]) -> Self {
         let mut out = AfcPatches::default();
         for p in patches {
@@ -828,6 +901,9 @@ fn variation(flags: u8) -> Variation {
 
 /// The register file sizes run from the stack (powers of two: see [`R::get`]).
 const SIZE_CLASSES: [usize; 7] = [16, 32, 64, 128, 256, 512, 1024];
+/// The smallest register file of a [`MaterialScratch`]: 256 registers (4 KiB, allocated once
+/// per scratch) make every index a byte.
+const SCRATCH_MIN_REGS: usize = 256;
 /// Registers of the compile-time file (constants and folded values included).
 const MAX_COMPILE_REGS: usize = 4096;
 
@@ -896,6 +972,153 @@ impl StrandValues {
     }
 }
 
+/// A scratch evaluation's AFC patches on a context the range analysis covers.
+#[derive(Clone, Debug)]
+struct FastPatches {
+    /// The exact patches of the single set (the lobe set most graphs vary).
+    single: SlotTable,
+    /// The other patches proved to pass their clamp and finiteness check unchanged: written
+    /// as they are.
+    exact: AfcPatches,
+    /// The others, checked.
+    checked: AfcPatches,
+    /// `checked` is not empty.
+    any_checked: bool,
+}
+
+/// Exact single-set patches as a table: which slots vary and the register of each. Writing
+/// them is one predictable branch per slot of the lobe set and a plain store per varying one,
+/// instead of a loop with a jump per patch.
+#[derive(Clone, Debug, PartialEq)]
+struct SlotTable {
+    /// Bit `k` set: slot `SLOTS[k]` is written from `reg[k]`.
+    mask: u32,
+    reg: [R; SLOTS.len()],
+}
+
+/// The slots a [`SlotTable`] covers, in its bit order.
+const SLOTS: [Slot; 19] = [
+    Slot::RColor,
+    Slot::TtColor,
+    Slot::TrtColor,
+    Slot::GlintsColor,
+    Slot::RIntensity,
+    Slot::TtIntensity,
+    Slot::TrtIntensity,
+    Slot::GlintsIntensity,
+    Slot::RShift,
+    Slot::TtShift,
+    Slot::TrtShift,
+    Slot::RWidth,
+    Slot::TtWidth,
+    Slot::TrtWidth,
+    Slot::GlintsAzimuthalWidth,
+    Slot::TtAzimuthalWidth,
+    Slot::AngleMin,
+    Slot::AngleMax,
+    Slot::Seed,
+];
+
+impl SlotTable {
+    /// The table of `ps` (exact patches, at most one per slot) and the patches it cannot hold.
+    fn build(ps: &[Lowered<Slot>]) -> (SlotTable, Vec<Lowered<Slot>>) {
+        let mut t = SlotTable {
+            mask: 0,
+            reg: [R(0); SLOTS.len()],
+        };
+        let mut rest = Vec::new();
+        for p in ps {
+            match SLOTS.iter().position(|&s| s == p.target) {
+                Some(k) if t.mask & (1 << k) == 0 => {
+                    t.mask |= 1 << k;
+                    t.reg[k] = p.reg;
+                }
+                _ => rest.push(*p),
+            }
+        }
+        (t, rest)
+    }
+
+    /// Writes the varying slots into `p`, and into `mirror` when `MIRROR` (linked coupling).
+    #[inline(always)]
+    fn apply<const MIRROR: bool, const N: usize>(
+        &self,
+        p: &mut AfcParams,
+        mut mirror: Option<&mut AfcParams>,
+        regs: &[Vec3A; N],
+    ) {
+        macro_rules! slot {
+            ($k:expr, $v:ident => $($field:ident).+ = $val:expr) => {
+                if self.mask & (1 << $k) != 0 {
+                    let $v: Vec3 = self.reg[$k].get(regs).into();
+                    p.$($field).+ = $val;
+                    if MIRROR {
+                        if let Some(m) = mirror.as_deref_mut() {
+                            m.$($field).+ = $val;
+                        }
+                    }
+                }
+            };
+        }
+        slot!(0, v => r.color = v);
+        slot!(1, v => tt.color = v);
+        slot!(2, v => trt.color = v);
+        slot!(3, v => glints.color = Some(v));
+        slot!(4, v => r.intensity = v.x);
+        slot!(5, v => tt.intensity = v.x);
+        slot!(6, v => trt.intensity = v.x);
+        slot!(7, v => glints.intensity = v.x);
+        slot!(8, v => r.shift = v.x);
+        slot!(9, v => tt.shift = v.x);
+        slot!(10, v => trt.shift = v.x);
+        slot!(11, v => r.width = v.x);
+        slot!(12, v => tt.width = v.x);
+        slot!(13, v => trt.width = v.x);
+        slot!(14, v => glints.azimuthal_width = v.x);
+        slot!(15, v => tt.azimuthal_width = v.x);
+        slot!(16, v => glints.angle_min = v.x);
+        slot!(17, v => glints.angle_max = v.x);
+        slot!(18, v => seed = v.x as u32);
+    }
+}
+
+/// Exact (unchecked) patches with the two glint angles written from one register as one
+/// patch: both fields get the same value as before, one dispatch instead of two.
+fn merge_angles(ps: &[Lowered<Slot>]) -> Vec<Lowered<Slot>> {
+    let of = |s: Slot| ps.iter().find(|p| p.target == s).map(|p| p.reg);
+    match (of(Slot::AngleMin), of(Slot::AngleMax)) {
+        (Some(a), Some(b)) if a == b => {
+            let mut out: Vec<Lowered<Slot>> = ps
+                .iter()
+                .filter(|p| p.target != Slot::AngleMax)
+                .copied()
+                .collect();
+            for p in &mut out {
+                if p.target == Slot::AngleMin {
+                    p.target = Slot::AngleBoth;
+                }
+            }
+            out
+        }
+        _ => ps.to_vec(),
+    }
+}
+
+/// Source of [`CompiledMaterial`] ids.
+static NEXT_MATERIAL_ID: AtomicU64 = AtomicU64::new(1);
+
+/// Reusable evaluation state for one [`CompiledMaterial`] (from
+/// [`CompiledMaterial::scratch`]): the register file with its constants written once and a
+/// material initialised from the template once. Every point writes the same varying registers
+/// and material slots, so [`CompiledMaterial::material_in`] writes only those: no per-point
+/// copy of the register file or of the template. One per thread (or per tile).
+#[derive(Clone, Debug)]
+pub struct MaterialScratch {
+    owner: u64,
+    regs: Box<[Vec3A]>,
+    material: Material,
+}
+
 /// A compiled material graph: a constant-folded template and the per-point program.
 #[derive(Clone, Debug)]
 pub struct CompiledMaterial {
@@ -909,6 +1132,15 @@ pub struct CompiledMaterial {
     strand: Plan,
     /// The part that varies along the strand.
     point: Plan,
+    /// The whole program for a [`MaterialScratch`]: with linked coupling the single-set
+    /// patches also write the multiple set (the scratch's material is never re-copied).
+    direct: Plan,
+    /// The whole program for a [`MaterialScratch`], constant operands specialised.
+    dops: Vec<direct::DOp>,
+    /// `direct`'s AFC patches split by what range analysis proved (None: nothing proved).
+    fast: Option<Box<FastPatches>>,
+    /// Tells this material's scratches from other materials' (clones share it: same program).
+    id: u64,
     /// With linked coupling the multiple-scattering lobes mirror the single set per point.
     mirror_lobes: bool,
     textures: Vec<Arc<Texture>>,
@@ -941,6 +1173,55 @@ impl CompiledMaterial {
     #[inline(never)]
     fn varying_onto(&self, ctx: &ShadingContext, m: &mut Material) {
         self.eval(&self.full, &self.init, ctx, m);
+    }
+
+    /// A fresh evaluation state for [`CompiledMaterial::material_in`].
+    pub fn scratch(&self) -> MaterialScratch {
+        let mut regs = self.init.clone();
+        if !regs.is_empty() && regs.len() < SCRATCH_MIN_REGS {
+            // Indices then fit a byte: each register access is one byte load, no mask.
+            regs.resize(SCRATCH_MIN_REGS, Vec3A::ZERO);
+        }
+        MaterialScratch {
+            owner: self.id,
+            regs: regs.into_boxed_slice(),
+            material: self.template,
+        }
+    }
+
+    /// The material at a shading point, evaluated in `scratch` (bit-identical to
+    /// [`CompiledMaterial::material_at`], without its copies): the fast path for renderers.
+    /// A scratch made by another material is re-initialised for this one.
+    #[inline]
+    pub fn material_in<'s>(
+        &self,
+        scratch: &'s mut MaterialScratch,
+        ctx: &ShadingContext,
+    ) -> &'s Material {
+        if scratch.owner != self.id {
+            *scratch = self.scratch();
+        }
+        if !self.is_constant() {
+            self.scratch_onto(ctx, scratch);
+        }
+        &scratch.material
+    }
+
+    #[inline(never)]
+    fn scratch_onto(&self, ctx: &ShadingContext, scratch: &mut MaterialScratch) {
+        let MaterialScratch { regs, material, .. } = scratch;
+        macro_rules! run_direct {
+            ($n:literal) => {
+                if let Ok(r) = <&mut [Vec3A; $n]>::try_from(&mut regs[..]) {
+                    self.run_direct(ctx, r, material);
+                }
+            };
+        }
+        match regs.len() {
+            SCRATCH_MIN_REGS => run_direct!(256),
+            512 => run_direct!(512),
+            _ => run_direct!(1024),
+        }
     }
 
     /// The per-strand part of the evaluation for the strand of `ctx` (its `strand` and
@@ -1048,28 +1329,51 @@ impl CompiledMaterial {
         for op in &plan.ops {
             run(op, regs, ctx, &self.textures);
         }
-        // Match the material once, then each patch is one jump to its field.
+        Self::apply_patches(plan, regs, m);
+    }
+
+    /// Writes `plan`'s patches into `m` (matching the material once).
+    #[inline(always)]
+    fn apply_patches<const N: usize>(plan: &Plan, regs: &[Vec3A; N], m: &mut Material) {
         match m {
-            Material::Afc(a) => {
-                let lp = &plan.afc;
-                for p in &lp.single {
-                    write_slot(&mut a.single, p.target, p.value(regs));
-                }
-                if let Some(mp) = &mut a.multiple {
-                    for p in &lp.multiple {
-                        write_slot(&mut mp.lobes, p.target, p.value(regs));
-                    }
-                    for p in &lp.dual {
-                        write_dual(mp, p.target, p.value(regs));
-                    }
-                }
-            }
+            Material::Afc(a) => plan.afc.apply::<true, N>(a, regs),
             Material::Physical { .. } => {
                 for p in &plan.physical {
                     write_field(m, p.field, p.value(regs));
                 }
             }
         }
+    }
+
+    /// The whole program in a scratch's registers: on a context the range analysis covers,
+    /// the patches it proved exact skip their checks.
+    #[inline(always)]
+    fn run_direct<const N: usize>(
+        &self,
+        ctx: &ShadingContext,
+        regs: &mut [Vec3A; N],
+        m: &mut Material,
+    ) {
+        for op in &self.dops {
+            direct::run_direct_op(op, regs, ctx, &self.textures);
+        }
+        if let (Some(fast), Material::Afc(a)) = (&self.fast, &mut *m) {
+            if range::context_is_covered(ctx) {
+                let AfcMaterial { single, multiple } = &mut *a;
+                let lobes = multiple.as_mut().map(|mp| &mut mp.lobes);
+                if fast.exact.mirror {
+                    fast.single.apply::<true, N>(single, lobes, regs);
+                } else {
+                    fast.single.apply::<false, N>(single, lobes, regs);
+                }
+                fast.exact.apply::<false, N>(a, regs);
+                if fast.any_checked {
+                    fast.checked.apply::<true, N>(a, regs);
+                }
+                return;
+            }
+        }
+        Self::apply_patches(&self.direct, regs, m);
     }
 
     /// The material when it is constant.
@@ -1727,6 +2031,35 @@ impl<'a, 'd> Compiler<'a, 'd> {
             Plan::select(&self.ops, &self.op_per_point, &self.patches, afc, keep)
         };
         let (full, strand, point) = (plan(|_| true), plan(|pp| !pp), plan(|pp| pp));
+        // The scratch program runs `dops`; `direct` holds its patches only.
+        let mut direct = Plan {
+            ops: Vec::new(),
+            ..full.clone()
+        };
+        direct.afc.mirror = mirror_lobes;
+        let dops = direct::lower(&self.ops, &init, &self.patches);
+        let ranges = range::analyze(&self.ops, &init);
+        let (exact, checked): (Vec<Patch>, Vec<Patch>) = self
+            .patches
+            .iter()
+            .partition(|p| range::patch_is_exact(p, &ranges));
+        let fast = (afc && !exact.is_empty()).then(|| {
+            let lower = |ps: &[Patch]| AfcPatches {
+                mirror: mirror_lobes,
+                ..AfcPatches::lower(ps)
+            };
+            let mut exact = lower(&exact);
+            let (single, rest) = SlotTable::build(&exact.single);
+            exact.single = rest;
+            exact.multiple = merge_angles(&exact.multiple);
+            let checked = lower(&checked);
+            Box::new(FastPatches {
+                single,
+                exact,
+                any_checked: !checked.is_empty(),
+                checked,
+            })
+        });
         Ok(CompiledMaterial {
             name: self.an.doc.name.clone(),
             template: m,
@@ -1734,6 +2067,10 @@ impl<'a, 'd> Compiler<'a, 'd> {
             full,
             strand,
             point,
+            direct,
+            dops,
+            fast,
+            id: NEXT_MATERIAL_ID.fetch_add(1, Ordering::Relaxed),
             patches: self.patches,
             mirror_lobes,
             textures: self.textures,

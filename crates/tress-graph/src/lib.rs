@@ -5,7 +5,11 @@
 //! ```text
 //! load_file / load_str ──► Document ──► validate (every error at once)
 //!                                   └─► compile ──► CompiledMaterial ──► material_at(ctx)
+//!                                                                   └─► material_in(scratch, ctx)
 //! ```
+//!
+//! `material_in` is the renderer's path: the same material, evaluated in a reusable
+//! `MaterialScratch` without per-point copies.
 //!
 //! No UI and no threads here; the editor and the renderer build on this API.
 
@@ -17,8 +21,8 @@ mod texture;
 mod validate;
 
 pub use compile::{
-    compile, compile_file, CompiledMaterial, MaterialInput, ShadingContext, StrandValues,
-    Variation, GLINT_ANGLE_STEP_DEG,
+    compile, compile_file, CompiledMaterial, MaterialInput, MaterialScratch, ShadingContext,
+    StrandValues, Variation, GLINT_ANGLE_STEP_DEG,
 };
 pub use diag::{Diagnostic, Diagnostics};
 pub use doc::{

@@ -1,5 +1,6 @@
-//! The per-strand / per-point split (`strand_values` + `material_at_with`) gives exactly what
-//! `material_at` gives, for every shipped graph and for graphs using every map node.
+//! The per-strand / per-point split (`strand_values` + `material_at_with`) and evaluation in a
+//! reused scratch (`material_in`) give exactly what `material_at` gives, for every shipped
+//! graph and for graphs using every map node.
 
 mod common;
 
@@ -13,25 +14,55 @@ fn same(a: &Material, b: &Material) -> bool {
     format!("{a:?}") == format!("{b:?}")
 }
 
-/// Points along several strands (including t outside [0, 1] and UVs outside [0, 1]).
+/// Points along several strands (including t outside [0, 1], UVs outside [0, 1], and a
+/// strand of non-finite values: the scratch path's range checks must not be fooled).
 fn strands() -> Vec<Vec<ShadingContext>> {
-    (0..40u32)
-        .map(|s| {
-            let strand = s.wrapping_mul(2_654_435_761);
-            let root_uv = Vec2::new(s as f32 * 0.37 - 3.0, (s % 7) as f32 / 7.0);
-            (0..12)
-                .map(|k| ShadingContext {
-                    strand,
-                    t: k as f32 / 10.0 - 0.05,
-                    root_uv,
-                    position: Vec3::new(k as f32, s as f32, 0.5),
-                })
-                .collect()
+    let odd = [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        -0.0,
+        1e30,
+        -1e30,
+    ];
+    // One strand with odd t, and strands (of two points) with an odd root UV.
+    let mut out: Vec<Vec<ShadingContext>> = vec![odd
+        .iter()
+        .map(|&t| ShadingContext {
+            strand: 5,
+            t,
+            root_uv: Vec2::new(0.5, 0.5),
+            ..Default::default()
         })
-        .collect()
+        .collect()];
+    out.extend(odd.iter().enumerate().map(|(k, &x)| {
+        [0.25, 0.75]
+            .map(|t| ShadingContext {
+                strand: 6 + k as u32,
+                t,
+                root_uv: Vec2::new(x, 0.25),
+                ..Default::default()
+            })
+            .to_vec()
+    }));
+    out.extend((0..40u32).map(|s| {
+        let strand = s.wrapping_mul(2_654_435_761);
+        let root_uv = Vec2::new(s as f32 * 0.37 - 3.0, (s % 7) as f32 / 7.0);
+        (0..12)
+            .map(|k| ShadingContext {
+                strand,
+                t: k as f32 / 10.0 - 0.05,
+                root_uv,
+                position: Vec3::new(k as f32, s as f32, 0.5),
+            })
+            .collect()
+    }));
+    out
 }
 
 fn check(name: &str, c: &CompiledMaterial) {
+    // One scratch for every point of every strand, as a renderer's tile uses it.
+    let mut scratch = c.scratch();
     for points in strands() {
         let sv = c.strand_values(&points[0]);
         for ctx in &points {
@@ -40,6 +71,11 @@ fn check(name: &str, c: &CompiledMaterial) {
             assert!(
                 same(&whole, &split),
                 "{name} at {ctx:?}:\n{whole:?}\n{split:?}"
+            );
+            let direct = c.material_in(&mut scratch, ctx);
+            assert!(
+                same(&whole, direct),
+                "{name} in scratch at {ctx:?}:\n{whole:?}\n{direct:?}"
             );
             if c.variation() != Variation::PerPoint {
                 assert!(
@@ -117,6 +153,11 @@ fn split_matches_material_at_for_every_map_node() {
     assert_eq!(per_strand.variation(), Variation::PerStrand);
     check("per strand", &per_strand);
     check("physical", &compiled(PHYSICAL));
+    // The benchmark's graph (specialised remap of t, mix with constants, hsv, glint noise).
+    check(
+        "bench varying",
+        &compiled(include_str!("../benches/varying.json")),
+    );
 }
 
 #[test]
@@ -133,6 +174,13 @@ fn per_strand_values_differ_between_strands_and_foreign_values_fall_back() {
     let foreign = other.strand_values(&ctx(1));
     assert!(same(
         &c.material_at_with(&foreign, &ctx(2)),
+        &c.material_at(&ctx(2))
+    ));
+    // So is a scratch of another material: it is re-initialised for this one.
+    let mut scratch = other.scratch();
+    other.material_in(&mut scratch, &ctx(3));
+    assert!(same(
+        c.material_in(&mut scratch, &ctx(2)),
         &c.material_at(&ctx(2))
     ));
 }
