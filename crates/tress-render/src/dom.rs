@@ -1,10 +1,11 @@
 //! Deep opacity maps: per light, a light-space grid of hair counts by depth, giving every
 //! shading point the (fractional) number of hairs n between it and the light.
 //!
-//! Splats are accumulated in fixed point with atomic integer adds, so the map is identical
-//! whatever the thread count or scheduling (integer addition is associative; float is not).
+//! Splats are accumulated in fixed point, each worker into its own integer map, and the maps
+//! are summed: integer addition is associative (float is not), so the map is identical
+//! whatever the thread count or scheduling, and no atomics contend in the hot loop.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -139,26 +140,27 @@ impl DeepOpacityMap {
         let texels = res * res;
         let nseg = hair.segment_count();
         let chunk = 4096;
+        let mut ph = crate::timing::Phases::start();
 
         // Pass 1: the nearest hair depth per texel (positive floats order like their bits).
-        let zmin: Vec<AtomicU32> = (0..texels)
-            .map(|_| AtomicU32::new(f32::INFINITY.to_bits()))
-            .collect();
-        (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
+        // Each worker keeps a private map, merged by min: exact, so independent of scheduling.
+        let nchunks = nseg.div_ceil(chunk);
+        let zmin_bits = per_worker(nchunks, texels, f32::INFINITY.to_bits(), |c, zmin| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
                     let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
                     if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
-                        zmin[y as usize * res + x as usize]
-                            .fetch_min(z.max(0.0).to_bits(), Ordering::Relaxed);
+                        let t = &mut zmin[y as usize * res + x as usize];
+                        *t = (*t).min(z.max(0.0).to_bits());
                     }
                 });
             }
         });
-        let zmin: Vec<f32> = zmin
-            .into_iter()
-            .map(|a| f32::from_bits(a.into_inner()))
+        let zmin: Vec<f32> = merge(zmin_bits, |a, b| a.min(b))
+            .into_par_iter()
+            .map(f32::from_bits)
             .collect();
+        ph.mark("dom zmin");
         // Each texel starts at its own nearest hair, so the front hair of every texel lies in
         // the thin first layer; texels without hair borrow the nearest neighbour's start (for
         // the bilinear spill of splats and lookups).
@@ -203,10 +205,12 @@ impl DeepOpacityMap {
             }
         });
 
+        ph.mark("dom z0");
         // Pass 2: splat projected hair area (in texel² = hair count per texel) into layers.
-        let acc: Vec<AtomicU32> = (0..texels * layers).map(|_| AtomicU32::new(0)).collect();
+        // Fixed-point counts in private per-worker maps, merged by (wrapping) integer addition:
+        // exact and associative, so the map does not depend on the thread count.
         let lf = layers as f32;
-        (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
+        let acc = per_worker(nchunks, texels * layers, 0u32, |c, acc| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, area| {
                     let p = uv - Vec2::splat(0.5);
@@ -229,25 +233,30 @@ impl DeepOpacityMap {
                         }
                         let q = layer_position((z - zs) / extent, lf);
                         let k = (q as usize).min(layers - 1);
-                        let v = (area * w * FIXED).round() as u32;
+                        let v = round_to_u32(area * w * FIXED);
                         if v > 0 {
-                            acc[t * layers + k].fetch_add(v, Ordering::Relaxed);
+                            let a = &mut acc[t * layers + k];
+                            *a = a.wrapping_add(v);
                         }
                     }
                 });
             }
         });
-        let raw: Vec<f32> = acc
-            .into_iter()
-            .map(|a| a.into_inner() as f32 / FIXED)
+        ph.mark("dom splat");
+        let raw: Vec<f32> = merge(acc, u32::wrapping_add)
+            .into_par_iter()
+            .map(|a| a as f32 / FIXED)
             .collect();
+        ph.mark("dom convert");
         let bins = blur_layers(&raw, res, layers);
+        ph.mark("dom blur");
         let mut cumulative = bins.clone();
         cumulative.par_chunks_mut(layers).for_each(|c| {
             for k in 1..c.len() {
                 c[k] += c[k - 1];
             }
         });
+        ph.mark("dom cumulative");
         DeepOpacityMap {
             view,
             res,
@@ -301,6 +310,65 @@ impl DeepOpacityMap {
             n += w * v;
         }
         n
+    }
+}
+
+/// Runs `f(chunk, map)` for every chunk in `0..nchunks`, each worker thread filling its own
+/// map of `len` values starting at `init` (chunks are handed out dynamically); returns the
+/// maps. Only for associative, commutative merges: which worker took which chunk varies.
+fn per_worker<T: Copy + Send + Sync>(
+    nchunks: usize,
+    len: usize,
+    init: T,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) -> Vec<Vec<T>> {
+    let workers = rayon::current_num_threads().clamp(1, 8).min(nchunks.max(1));
+    let next = AtomicUsize::new(0);
+    (0..workers)
+        .into_par_iter()
+        .map(|_| {
+            let mut map = vec![init; len];
+            loop {
+                let c = next.fetch_add(1, Ordering::Relaxed);
+                if c >= nchunks {
+                    break;
+                }
+                f(c, &mut map);
+            }
+            map
+        })
+        .collect()
+}
+
+/// Folds the maps of [`per_worker`] element-wise with `op` into the first one.
+fn merge<T: Copy + Send + Sync>(mut maps: Vec<Vec<T>>, op: impl Fn(T, T) -> T + Sync) -> Vec<T> {
+    if maps.is_empty() {
+        return Vec::new();
+    }
+    let mut out = maps.swap_remove(0);
+    if maps.is_empty() {
+        return out;
+    }
+    const BLOCK: usize = 16384;
+    out.par_chunks_mut(BLOCK).enumerate().for_each(|(b, o)| {
+        for m in &maps {
+            for (x, &y) in o.iter_mut().zip(&m[b * BLOCK..]) {
+                *x = op(*x, y);
+            }
+        }
+    });
+    out
+}
+
+/// `x.round() as u32` for the splat weights without the libm call the x86-64 baseline makes
+/// for `round` (the same result for every input: half rounds up, NaN gives 0, saturating).
+#[inline(always)]
+fn round_to_u32(x: f32) -> u32 {
+    let t = x as u32;
+    if x - t as f32 >= 0.5 {
+        t.saturating_add(1)
+    } else {
+        t
     }
 }
 
@@ -361,5 +429,43 @@ fn walk_segment(
         if let Some((uv, z, k)) = view.project(p) {
             f(uv, z, 2.0 * r * k * piece);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_to_u32_matches_round() {
+        let mut x = 0.0f32;
+        let mut checked = 0;
+        while x < 3.0e5 {
+            for v in [x, x + 0.5, f32::from_bits(x.to_bits() + 1), x * 1.37] {
+                assert_eq!(round_to_u32(v), v.round() as u32, "{v}");
+                checked += 1;
+            }
+            x = x * 1.0001 + 0.013;
+        }
+        for v in [
+            -0.7f32,
+            -0.2,
+            0.49999997,
+            4.0e9,
+            5.0e9,
+            f32::NAN,
+            f32::INFINITY,
+        ] {
+            assert_eq!(round_to_u32(v), v.round() as u32, "{v}");
+        }
+        assert!(checked > 1000);
+    }
+
+    #[test]
+    fn merge_folds_every_map() {
+        let maps = vec![vec![1u32, 5, 9], vec![4, 2, 8], vec![7, 3, 1]];
+        assert_eq!(merge(maps.clone(), u32::wrapping_add), vec![12, 10, 18]);
+        assert_eq!(merge(maps, |a, b| a.min(b)), vec![1, 2, 1]);
+        assert!(merge(Vec::<Vec<u32>>::new(), u32::wrapping_add).is_empty());
     }
 }

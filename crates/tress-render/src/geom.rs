@@ -21,34 +21,33 @@ impl<'a> Hair<'a> {
     /// Prepares `set` (already validated).
     pub fn new(set: &'a StrandSet) -> Hair<'a> {
         let n = set.strand_count();
-        let mut seg_point = Vec::new();
-        let mut seg_strand = Vec::new();
-        for s in 0..n {
-            let r = set.strand(s);
-            for i in r.start..r.end.saturating_sub(1) {
-                seg_point.push(i as u32);
-                seg_strand.push(s as u32);
-            }
-        }
+        let ranges: Vec<_> = (0..n).map(|s| set.strand(s)).collect();
+        let (seg_point, seg_strand): (Vec<u32>, Vec<u32>) = ranges
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(s, r)| {
+                (r.start..r.end.saturating_sub(1)).map(move |i| (i as u32, s as u32))
+            })
+            .unzip();
         let mut tangents = vec![Vec3::X; set.points.len()];
         let pts = &set.points;
-        // Per strand in parallel; every tangent depends only on its neighbours.
-        let ranges: Vec<_> = (0..n).map(|s| set.strand(s)).collect();
-        let per: Vec<Vec<Vec3>> = ranges
-            .par_iter()
-            .map(|r| {
-                (r.start..r.end)
-                    .map(|i| {
-                        let a = if i > r.start { pts[i - 1] } else { pts[i] };
-                        let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
-                        (b - a).try_normalize().unwrap_or(Vec3::X)
-                    })
-                    .collect()
-            })
-            .collect();
-        for (r, t) in ranges.iter().zip(per) {
-            tangents[r.clone()].copy_from_slice(&t);
+        // Per strand in parallel; every tangent depends only on its neighbours. The strands'
+        // points are consecutive from 0 (validated offsets), so the tangents split into one
+        // slice per strand.
+        let mut parts = Vec::with_capacity(n);
+        let mut rest: &mut [Vec3] = &mut tangents;
+        for r in &ranges {
+            let (mine, tail) = rest.split_at_mut(r.len().min(rest.len()));
+            parts.push((r.clone(), mine));
+            rest = tail;
         }
+        parts.into_par_iter().for_each(|(r, out)| {
+            for (o, i) in out.iter_mut().zip(r.start..r.end) {
+                let a = if i > r.start { pts[i - 1] } else { pts[i] };
+                let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
+                *o = (b - a).try_normalize().unwrap_or(Vec3::X);
+            }
+        });
         Hair {
             set,
             tangents,

@@ -17,8 +17,12 @@ mod geom;
 mod output;
 mod render;
 mod scene;
+mod timing;
 
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use rayon::prelude::*;
 
 use tress_shading::Rgb;
 
@@ -137,44 +141,80 @@ pub struct Aovs {
 }
 
 impl Aovs {
-    fn new(width: u32, height: u32, background: Rgb) -> Aovs {
-        let n = width as usize * height as usize;
-        Aovs {
+    /// Gathers the per-pixel results `at(x, y)` into the AOV images, row by row in parallel
+    /// (every pixel is written, so nothing is filled first).
+    fn assemble<'a>(
+        width: u32,
+        height: u32,
+        background: Rgb,
+        at: impl Fn(usize, usize) -> &'a render::PixelOut + Sync,
+    ) -> Aovs {
+        let w = width as usize;
+        let n = w * height as usize;
+        // Placeholders, overwritten below (a parallel fill: the serial one was measurable).
+        let filled = |v: Rgb| {
+            let mut out = Vec::with_capacity(n);
+            out.par_extend(rayon::iter::repeat_n(v, n));
+            out
+        };
+        let mut a = Aovs {
             width,
             height,
-            beauty: vec![background; n],
-            r: vec![Rgb::ZERO; n],
-            tt: vec![Rgb::ZERO; n],
-            trt: vec![Rgb::ZERO; n],
-            glint: vec![Rgb::ZERO; n],
-            back: vec![Rgb::ZERO; n],
-            forward: vec![Rgb::ZERO; n],
-            head: vec![Rgb::ZERO; n],
+            beauty: filled(background),
+            r: filled(Rgb::ZERO),
+            tt: filled(Rgb::ZERO),
+            trt: filled(Rgb::ZERO),
+            glint: filled(Rgb::ZERO),
+            back: filled(Rgb::ZERO),
+            forward: filled(Rgb::ZERO),
+            head: filled(Rgb::ZERO),
             alpha: vec![0.0; n],
             depth: vec![0.0; n],
             background,
+        };
+        if w == 0 {
+            return a;
         }
-    }
-
-    fn set(&mut self, i: usize, p: &render::PixelOut) {
-        let l = &p.lobes;
-        self.r[i] = l.r;
-        self.tt[i] = l.tt;
-        self.trt[i] = l.trt;
-        self.glint[i] = l.glint;
-        self.back[i] = l.back;
-        self.forward[i] = l.forward;
-        self.head[i] = p.head;
-        self.alpha[i] = p.alpha;
-        self.depth[i] = p.depth;
-        self.beauty[i] = l.r
-            + l.tt
-            + l.trt
-            + l.glint
-            + l.back
-            + l.forward
-            + p.head
-            + self.background * (1.0 - p.alpha);
+        (
+            a.beauty.par_chunks_mut(w),
+            a.r.par_chunks_mut(w),
+            a.tt.par_chunks_mut(w),
+            a.trt.par_chunks_mut(w),
+            a.glint.par_chunks_mut(w),
+            a.back.par_chunks_mut(w),
+            a.forward.par_chunks_mut(w),
+            a.head.par_chunks_mut(w),
+            a.alpha.par_chunks_mut(w),
+            a.depth.par_chunks_mut(w),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(
+                |(y, (beauty, r, tt, trt, glint, back, forward, head, alpha, depth))| {
+                    for x in 0..w {
+                        let p = at(x, y);
+                        let l = &p.lobes;
+                        r[x] = l.r;
+                        tt[x] = l.tt;
+                        trt[x] = l.trt;
+                        glint[x] = l.glint;
+                        back[x] = l.back;
+                        forward[x] = l.forward;
+                        head[x] = p.head;
+                        alpha[x] = p.alpha;
+                        depth[x] = p.depth;
+                        beauty[x] = l.r
+                            + l.tt
+                            + l.trt
+                            + l.glint
+                            + l.back
+                            + l.forward
+                            + p.head
+                            + background * (1.0 - p.alpha);
+                    }
+                },
+            );
+        a
     }
 
     /// A color AOV by name (`beauty`, `r`, `tt`, `trt`, `glint`, `back`, `forward`, `head`).
@@ -257,10 +297,14 @@ fn check_hair(h: &StrandSet) -> Result<(), RenderError> {
             "strand offsets must rise from 0 to the point count".into(),
         ));
     }
-    if let Some(i) = h.points.iter().position(|p| !p.is_finite()) {
+    if let Some(i) = h.points.par_iter().position_first(|p| !p.is_finite()) {
         return Err(RenderError::Hair(format!("point {i} is not finite")));
     }
-    if let Some(i) = h.radii.iter().position(|r| !r.is_finite() || *r < 0.0) {
+    if let Some(i) = h
+        .radii
+        .par_iter()
+        .position_first(|r| !r.is_finite() || *r < 0.0)
+    {
         return Err(RenderError::Hair(format!(
             "radius {i} must be finite and not negative"
         )));
@@ -268,15 +312,46 @@ fn check_hair(h: &StrandSet) -> Result<(), RenderError> {
     Ok(())
 }
 
+/// The thread pools of the thread counts asked for so far, newest last: building a pool
+/// spawns its threads, a measurable cost for a preview-sized render.
+static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+/// How many pools [`POOLS`] keeps.
+const POOLS_KEPT: usize = 4;
+
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, RenderError> {
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = pools.iter().position(|(t, _)| *t == threads) {
+        let entry = pools.remove(i);
+        let p = entry.1.clone();
+        pools.push(entry);
+        return Ok(p);
+    }
+    let p = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("tress-render-{i}"))
+            .build()
+            .map_err(|e| RenderError::Threads(e.to_string()))?,
+    );
+    if pools.len() >= POOLS_KEPT {
+        pools.remove(0);
+    }
+    pools.push((threads, p.clone()));
+    Ok(p)
+}
+
 fn with_threads<T: Send>(
     threads: usize,
     f: impl FnOnce() -> Result<T, RenderError> + Send,
 ) -> Result<T, RenderError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| RenderError::Threads(e.to_string()))?;
-    pool.install(f)
+    pool(threads)?.install(f)
+}
+
+/// The lobe tables shared by every render of the process (keyed on the lobe shapes, bounded
+/// in size): a material seen before does not rebuild them.
+pub(crate) fn table_cache() -> &'static ext::TableCache {
+    static CACHE: OnceLock<ext::TableCache> = OnceLock::new();
+    CACHE.get_or_init(ext::TableCache::new)
 }
 
 /// Renders `hair` with `material` in `scene`. `progress` receives the finished fraction in
@@ -290,8 +365,11 @@ pub fn render(
     progress: &(dyn Fn(f32) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Aovs, RenderError> {
+    let mut ph = timing::Phases::start();
     check_inputs(scene, hair, settings)?;
+    ph.mark("check inputs");
     with_threads(settings.threads, || {
+        ph.mark("pool");
         render::render_full(scene, hair, material, settings, progress, cancel)
     })
 }
@@ -336,8 +414,7 @@ pub fn render_preview(
     let levels = preview_levels(settings);
     with_threads(settings.threads, || {
         let q = render::Quality::for_settings(settings);
-        let cache = ext::TableCache::new();
-        let p = render::prepare(scene, hair, material, &cache, &q, cancel)?;
+        let p = render::prepare(scene, hair, material, table_cache(), &q, cancel)?;
         let mut last = None;
         for (index, &(w, h, s)) in levels.iter().enumerate() {
             let ql = render::Quality {

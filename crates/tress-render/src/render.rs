@@ -347,6 +347,7 @@ pub(crate) fn render_view(
     let near = 1e-3 * (p.scene.camera.target - p.scene.camera.eye).length();
     let hair = &p.hair;
     let nseg = hair.segment_count();
+    let mut ph = crate::timing::Phases::start();
 
     // Project every segment (order preserving, so binning below is deterministic).
     let segs: Vec<Option<ScreenSeg>> = (0..nseg)
@@ -370,17 +371,20 @@ pub(crate) fn render_view(
         })
         .collect();
 
+    ph.mark("project");
     // Tile edge in pixels: smaller tiles duplicate more segments across bins.
     let tile: usize = 32;
     let tiles_x = w.div_ceil(tile);
     let tiles_y = h.div_ceil(tile);
     let ntiles = tiles_x * tiles_y;
-    // Bin segments to tiles: per chunk lists, then concatenated in chunk order.
+    // Bin segments to tiles: each chunk of segments sorts its (tile, segment) pairs by tile
+    // on its own, and a tile reads its segments chunk by chunk, so the order within a tile is
+    // the segment order (deterministic) and no serial pass over all entries is needed.
     let chunk = 16384;
-    let lists: Vec<Vec<(u32, u32)>> = (0..nseg.div_ceil(chunk))
+    let bins: Vec<ChunkBins> = (0..nseg.div_ceil(chunk))
         .into_par_iter()
         .map(|c| {
-            let mut out = Vec::new();
+            let mut pairs: Vec<(u32, u32)> = Vec::new();
             let end = ((c + 1) * chunk).min(nseg);
             for (s, g) in segs.iter().enumerate().take(end).skip(c * chunk) {
                 let Some(g) = g else { continue };
@@ -396,47 +400,28 @@ pub(crate) fn render_view(
                 let ty1 = ((hi.y.min(h as f32 - 1.0)) as usize) / tile;
                 for ty in ty0..=ty1 {
                     for tx in tx0..=tx1 {
-                        out.push(((ty * tiles_x + tx) as u32, s as u32));
+                        pairs.push(((ty * tiles_x + tx) as u32, s as u32));
                     }
                 }
             }
-            out
+            ChunkBins::sort(&pairs, &segs, ntiles)
         })
         .collect();
-    let mut counts = vec![0u32; ntiles + 1];
-    for l in &lists {
-        for &(t, _) in l {
-            counts[t as usize + 1] += 1;
-        }
-    }
-    for i in 0..ntiles {
-        counts[i + 1] += counts[i];
-    }
-    let mut fill = counts.clone();
-    // The bins hold copies of the screen segments so a tile reads them sequentially (an
-    // index into `segs` would cost a cache miss per segment).
-    let none = (0u32, ScreenSeg::default());
-    let mut binned = vec![none; counts[ntiles] as usize];
-    for l in &lists {
-        for &(t, s) in l {
-            let g = segs[s as usize].expect("binned segments project");
-            binned[fill[t as usize] as usize] = (s, g);
-            fill[t as usize] += 1;
-        }
-    }
-    drop(lists);
+    ph.mark("bin");
+    // Largest tiles first (their cost is about their entry count), so the last tile to
+    // finish is a small one; the order does not change any tile's result.
+    let tile_entries: Vec<usize> = (0..ntiles)
+        .map(|t| bins.iter().map(|b| b.of(t).len()).sum())
+        .collect();
+    let mut order: Vec<usize> = (0..ntiles).collect();
+    order.sort_by_key(|&t| std::cmp::Reverse(tile_entries[t]));
 
-    let timing = std::env::var_os("TRESS_RENDER_TIMING").is_some();
-    let t0 = std::time::Instant::now();
-    if timing {
-        eprintln!("project+bin: {} entries", binned.len());
-    }
     let pattern = sample_pattern(samples);
     let done = AtomicUsize::new(0);
-    let tiles: Vec<Option<TileOut>> = (0..ntiles)
-        .into_par_iter()
+    let rendered: Vec<Option<TileOut>> = order
+        .par_iter()
         .with_max_len(1)
-        .map(|t| {
+        .map(|&t| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
@@ -445,8 +430,7 @@ pub(crate) fn render_view(
             let y0 = ty * tile;
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
-            let bin = &binned[counts[t] as usize..counts[t + 1] as usize];
-            let out = render_tile(p, &view, bin, (x0, y0, tw, th), &pattern, q);
+            let out = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
@@ -457,22 +441,59 @@ pub(crate) fn render_view(
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    if timing {
-        eprintln!("tiles: {:?}", t0.elapsed());
+    let mut tiles: Vec<Option<TileOut>> = (0..ntiles).map(|_| None).collect();
+    for (&t, out) in order.iter().zip(rendered) {
+        tiles[t] = Some(out.ok_or(RenderError::Cancelled)?);
+    }
+    let tiles: Vec<TileOut> = tiles.into_iter().flatten().collect();
+    if tiles.len() != ntiles {
+        return Err(RenderError::Cancelled);
+    }
+    ph.mark("tiles");
+    let aovs = Aovs::assemble(width, height, p.scene.background, |x, y| {
+        let t = (y / tile) * tiles_x + x / tile;
+        let tw = tile.min(w - (t % tiles_x) * tile);
+        &tiles[t].pixels[(y % tile) * tw + x % tile]
+    });
+    ph.mark("assemble");
+    Ok(aovs)
+}
+
+/// One chunk's binned segments, sorted by tile (a copy of each screen segment, so a tile
+/// reads its segments sequentially: an index into the projected list would cost a cache
+/// miss per segment).
+struct ChunkBins {
+    /// Where each tile's entries start, plus the end.
+    starts: Vec<u32>,
+    entries: Vec<(u32, ScreenSeg)>,
+}
+
+impl ChunkBins {
+    /// A counting sort of `(tile, segment)` pairs by tile, keeping the segment order.
+    fn sort(pairs: &[(u32, u32)], segs: &[Option<ScreenSeg>], ntiles: usize) -> ChunkBins {
+        let mut starts = vec![0u32; ntiles + 1];
+        for &(t, _) in pairs {
+            starts[t as usize + 1] += 1;
+        }
+        for i in 0..ntiles {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![(0u32, ScreenSeg::default()); pairs.len()];
+        for &(t, s) in pairs {
+            if let Some(g) = segs[s as usize] {
+                entries[fill[t as usize] as usize] = (s, g);
+                fill[t as usize] += 1;
+            }
+        }
+        ChunkBins { starts, entries }
     }
 
-    let mut aovs = Aovs::new(width, height, p.scene.background);
-    for (t, out) in tiles.into_iter().enumerate() {
-        let out = out.ok_or(RenderError::Cancelled)?;
-        let (tx, ty) = (t % tiles_x, t / tiles_x);
-        let (x0, y0) = (tx * tile, ty * tile);
-        let tw = tile.min(w - x0);
-        for (i, px) in out.pixels.iter().enumerate() {
-            let (x, y) = (x0 + i % tw, y0 + i / tw);
-            aovs.set(y * w + x, px);
-        }
+    /// The entries of tile `t`.
+    #[inline]
+    fn of(&self, t: usize) -> &[(u32, ScreenSeg)] {
+        &self.entries[self.starts[t] as usize..self.starts[t + 1] as usize]
     }
-    Ok(aovs)
 }
 
 /// One pixel's composited values.
@@ -501,7 +522,8 @@ struct HeadHit {
 fn render_tile(
     p: &Prepared,
     view: &View,
-    bin: &[(u32, ScreenSeg)],
+    bins: &[ChunkBins],
+    tile: usize,
     (x0, y0, tw, th): (usize, usize, usize, usize),
     pattern: &[Vec2],
     q: &Quality,
@@ -565,7 +587,7 @@ fn render_tile(
     }
 
     let (fx0, fy0) = (x0 as f32, y0 as f32);
-    for &(s, ref g) in bin {
+    for &(s, ref g) in bins.iter().flat_map(|b| b.of(tile)) {
         let d = g.b - g.a;
         let l2 = d.length_squared();
         if l2 < 1e-12 {
@@ -812,10 +834,9 @@ pub(crate) fn render_full(
     cancel: &AtomicBool,
 ) -> Result<Aovs, RenderError> {
     let q = Quality::for_settings(settings);
-    let cache = TableCache::new();
     progress(0.0);
     let t0 = std::time::Instant::now();
-    let p = prepare(scene, set, material, &cache, &q, cancel)?;
+    let p = prepare(scene, set, material, crate::table_cache(), &q, cancel)?;
     if std::env::var_os("TRESS_RENDER_TIMING").is_some() {
         eprintln!("prepare (shadow maps): {:?}", t0.elapsed());
     }

@@ -1,0 +1,30 @@
+//! Phase timings on stderr when `TRESS_RENDER_TIMING` is set (for finding serial fractions).
+
+use std::sync::OnceLock;
+use std::time::Instant;
+
+fn enabled() -> bool {
+    static ON: OnceLock<bool> = OnceLock::new();
+    *ON.get_or_init(|| std::env::var_os("TRESS_RENDER_TIMING").is_some())
+}
+
+/// Prints the time since the previous mark under each phase name.
+pub(crate) struct Phases {
+    last: Option<Instant>,
+}
+
+impl Phases {
+    pub fn start() -> Phases {
+        Phases {
+            last: enabled().then(Instant::now),
+        }
+    }
+
+    pub fn mark(&mut self, name: &str) {
+        if let Some(t) = self.last {
+            let now = Instant::now();
+            eprintln!("  {name}: {:.2} ms", (now - t).as_secs_f64() * 1e3);
+            self.last = Some(now);
+        }
+    }
+}
