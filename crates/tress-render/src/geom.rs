@@ -6,9 +6,9 @@ use rayon::prelude::*;
 
 use crate::ext::{Ellipsoid, StrandSet};
 
-/// Strands flattened into segments, with a smooth tangent per point.
-pub(crate) struct Hair<'a> {
-    pub set: &'a StrandSet,
+/// What the renderer derives from a strand set once: segments and a smooth tangent per point
+/// (owned, so a preview session can keep it across renders of the same strands).
+pub(crate) struct HairPrep {
     /// Tangent per point (root → tip), averaged over the adjacent segments.
     pub tangents: Vec<Vec3>,
     /// First point index of each segment.
@@ -17,9 +17,16 @@ pub(crate) struct Hair<'a> {
     pub seg_strand: Vec<u32>,
 }
 
-impl<'a> Hair<'a> {
+/// Strands flattened into segments: the set and its preparation together.
+#[derive(Clone, Copy)]
+pub(crate) struct Hair<'a> {
+    pub set: &'a StrandSet,
+    pub prep: &'a HairPrep,
+}
+
+impl HairPrep {
     /// Prepares `set` (already validated).
-    pub fn new(set: &'a StrandSet) -> Hair<'a> {
+    pub fn new(set: &StrandSet) -> HairPrep {
         let n = set.strand_count();
         let ranges: Vec<_> = (0..n).map(|s| set.strand(s)).collect();
         let (seg_point, seg_strand): (Vec<u32>, Vec<u32>) = ranges
@@ -48,24 +55,25 @@ impl<'a> Hair<'a> {
                 *o = (b - a).try_normalize().unwrap_or(Vec3::X);
             }
         });
-        Hair {
-            set,
+        HairPrep {
             tangents,
             seg_point,
             seg_strand,
         }
     }
+}
 
+impl<'a> Hair<'a> {
     /// Number of segments.
     #[inline]
     pub fn segment_count(&self) -> usize {
-        self.seg_point.len()
+        self.prep.seg_point.len()
     }
 
     /// End points and radii of segment `s`.
     #[inline]
     pub fn segment_world(&self, s: usize) -> (Vec3, Vec3, f32, f32) {
-        let i = self.seg_point[s] as usize;
+        let i = self.prep.seg_point[s] as usize;
         let p = &self.set.points;
         let r = &self.set.radii;
         (p[i], p[i + 1], r[i], r[i + 1])
@@ -75,14 +83,14 @@ impl<'a> Hair<'a> {
     /// segment `s`.
     #[inline]
     pub fn point_on(&self, s: usize, u: f32) -> (Vec3, Vec3, u32, f32, Vec2) {
-        let i = self.seg_point[s] as usize;
-        let strand = self.seg_strand[s];
+        let i = self.prep.seg_point[s] as usize;
+        let strand = self.prep.seg_strand[s];
         let r = self.set.strand(strand as usize);
         let pos = self.set.points[i].lerp(self.set.points[i + 1], u);
-        let tan = self.tangents[i]
-            .lerp(self.tangents[i + 1], u)
+        let tan = self.prep.tangents[i]
+            .lerp(self.prep.tangents[i + 1], u)
             .try_normalize()
-            .unwrap_or(self.tangents[i]);
+            .unwrap_or(self.prep.tangents[i]);
         let nseg = (r.end - r.start).saturating_sub(1).max(1) as f32;
         let t = ((i - r.start) as f32 + u) / nseg;
         let uv = self

@@ -365,11 +365,8 @@ pub fn render(
     progress: &(dyn Fn(f32) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Aovs, RenderError> {
-    let mut ph = timing::Phases::start();
     check_inputs(scene, hair, settings)?;
-    ph.mark("check inputs");
     with_threads(settings.threads, || {
-        ph.mark("pool");
         render::render_full(scene, hair, material, settings, progress, cancel)
     })
 }
@@ -401,7 +398,8 @@ pub fn preview_levels(settings: &RenderSettings) -> Vec<(u32, u32, u32)> {
 /// A progressive render for the editor: the levels of [`preview_levels`] (quarter, half, then
 /// full resolution), calling `on_image` with each finished image. The shadow maps are built
 /// once and shared by every level. Raising `cancel` stops between tiles; the images already
-/// delivered stay valid. Returns the last image.
+/// delivered stay valid. Returns the last image. (A [`PreviewSession`] also keeps the shadow
+/// maps from one preview to the next.)
 pub fn render_preview(
     scene: &Scene,
     hair: &StrandSet,
@@ -410,29 +408,132 @@ pub fn render_preview(
     cancel: &AtomicBool,
     on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
 ) -> Result<Aovs, RenderError> {
-    check_inputs(scene, hair, settings)?;
-    let levels = preview_levels(settings);
-    with_threads(settings.threads, || {
+    PreviewSession::new().render(scene, hair, material, settings, cancel, on_image)
+}
+
+/// Progressive previews that keep the prepared strands and the deep opacity maps from one
+/// render to the next while the strands, the lights and the shadow map quality stay the same
+/// (they do not depend on the material or the camera): after a material edit only the
+/// shading is redone. The images are bit for bit those of [`render_preview`].
+#[derive(Default)]
+pub struct PreviewSession {
+    cached: Option<CachedShadows>,
+}
+
+/// The shadows of one preview and the inputs they were built from.
+struct CachedShadows {
+    points: Vec<glam::Vec3>,
+    radii: Vec<f32>,
+    offsets: Vec<u32>,
+    lights: Vec<Light>,
+    head: Option<Ellipsoid>,
+    dom_res: usize,
+    dom_layers: usize,
+    shadows: render::Shadows,
+}
+
+impl CachedShadows {
+    fn matches(&self, scene: &Scene, hair: &StrandSet, q: &render::Quality) -> bool {
+        self.dom_res == q.dom_res
+            && self.dom_layers == q.dom_layers
+            && self.lights == scene.lights
+            && self.head == scene.head
+            && self.offsets == hair.offsets
+            && self.radii == hair.radii
+            && self.points == hair.points
+    }
+}
+
+impl PreviewSession {
+    /// A session with nothing kept yet.
+    pub fn new() -> PreviewSession {
+        PreviewSession::default()
+    }
+
+    /// Whether a preview of `hair` in `scene` at `settings` would reuse the kept shadow maps.
+    pub fn reuses_shadows(
+        &self,
+        scene: &Scene,
+        hair: &StrandSet,
+        settings: &RenderSettings,
+    ) -> bool {
         let q = render::Quality::for_settings(settings);
-        let p = render::prepare(scene, hair, material, table_cache(), &q, cancel)?;
-        let mut last = None;
-        for (index, &(w, h, s)) in levels.iter().enumerate() {
-            let ql = render::Quality {
-                k: if s <= 1 { 8 } else { q.k },
-                ..q
+        self.cached
+            .as_ref()
+            .is_some_and(|c| c.matches(scene, hair, &q))
+    }
+
+    /// Forgets the kept shadow maps (they are rebuilt by the next render).
+    pub fn clear(&mut self) {
+        self.cached = None;
+    }
+
+    /// Renders a progressive preview like [`render_preview`], building the hair preparation
+    /// and shadow maps only when the strands, lights or shadow quality changed since the last
+    /// call. A cancelled render keeps nothing half built.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        hair: &StrandSet,
+        material: &CompiledMaterial,
+        settings: &RenderSettings,
+        cancel: &AtomicBool,
+        on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
+    ) -> Result<Aovs, RenderError> {
+        check_inputs(scene, hair, settings)?;
+        let levels = preview_levels(settings);
+        let q = render::Quality::for_settings(settings);
+        with_threads(settings.threads, || {
+            if !self
+                .cached
+                .as_ref()
+                .is_some_and(|c| c.matches(scene, hair, &q))
+            {
+                self.cached = None;
+                let shadows = render::Shadows::build(scene, hair, &q, cancel)?;
+                self.cached = Some(CachedShadows {
+                    points: hair.points.clone(),
+                    radii: hair.radii.clone(),
+                    offsets: hair.offsets.clone(),
+                    lights: scene.lights.clone(),
+                    head: scene.head,
+                    dom_res: q.dom_res,
+                    dom_layers: q.dom_layers,
+                    shadows,
+                });
+            }
+            let Some(cached) = &self.cached else {
+                return Err(RenderError::Cancelled);
             };
-            let img =
-                render::render_view(&p, w, h, s, &ql, settings.seed, &|_| {}, (0.0, 1.0), cancel)?;
-            on_image(
-                &img,
-                PreviewStep {
-                    index,
-                    count: levels.len(),
-                    last: index + 1 == levels.len(),
-                },
-            );
-            last = Some(img);
-        }
-        last.ok_or(RenderError::Cancelled)
-    })
+            let p = render::Prepared::new(scene, hair, material, table_cache(), &cached.shadows);
+            let mut last = None;
+            for (index, &(w, h, s)) in levels.iter().enumerate() {
+                let ql = render::Quality {
+                    k: if s <= 1 { 8 } else { q.k },
+                    ..q
+                };
+                let img = render::render_view(
+                    &p,
+                    w,
+                    h,
+                    s,
+                    &ql,
+                    settings.seed,
+                    &|_| {},
+                    (0.0, 1.0),
+                    cancel,
+                )?;
+                on_image(
+                    &img,
+                    PreviewStep {
+                        index,
+                        count: levels.len(),
+                        last: index + 1 == levels.len(),
+                    },
+                );
+                last = Some(img);
+            }
+            last.ok_or(RenderError::Cancelled)
+        })
+    }
 }

@@ -13,7 +13,7 @@ use crate::ext::{
     CompiledMaterial, Ellipsoid, Material, ShadeSample, Shader, ShadingContext, StrandSet,
     TableCache,
 };
-use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair};
+use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair, HairPrep};
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
 use crate::{Aovs, RenderError, RenderSettings};
 
@@ -198,68 +198,85 @@ const EMPTY: Frag = Frag {
     h_half: 0.0,
 };
 
-/// Everything that does not depend on the image resolution: prepared hair, shadow maps.
+/// What depends only on the strands, the lights and the shadow map quality, not on the
+/// material or the camera: the prepared hair and one deep opacity map per light.
+pub(crate) struct Shadows {
+    pub hair: HairPrep,
+    pub doms: Vec<DeepOpacityMap>,
+}
+
+impl Shadows {
+    /// Prepares the hair and builds the light-space maps (the expensive
+    /// resolution-independent part).
+    pub fn build(
+        scene: &Scene,
+        set: &StrandSet,
+        q: &Quality,
+        cancel: &AtomicBool,
+    ) -> Result<Shadows, RenderError> {
+        let mut ph = crate::timing::Phases::start();
+        let prep = HairPrep::new(set);
+        ph.mark("hair prep");
+        let hair = Hair { set, prep: &prep };
+        let (lo, hi) = if set.points.is_empty() {
+            match &scene.head {
+                Some(h) => (h.center - h.radii, h.center + h.radii),
+                None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
+            }
+        } else {
+            sane_bounds(set.bounds())
+        };
+        let center = 0.5 * (lo + hi);
+        let radius = (0.5 * (hi - lo).length()).max(1e-3);
+        let mut doms = Vec::with_capacity(scene.lights.len());
+        for l in &scene.lights {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(RenderError::Cancelled);
+            }
+            doms.push(DeepOpacityMap::build(
+                l,
+                &hair,
+                center,
+                radius,
+                q.dom_res,
+                q.dom_layers,
+            ));
+            ph.mark("shadow map");
+        }
+        Ok(Shadows { hair: prep, doms })
+    }
+}
+
+/// Everything a view of the scene needs besides its resolution: hair, shadow maps, shading.
 pub(crate) struct Prepared<'a> {
     pub hair: Hair<'a>,
-    pub doms: Vec<DeepOpacityMap>,
+    pub doms: &'a [DeepOpacityMap],
     pub shading: Shading<'a>,
     pub scene: &'a Scene,
 }
 
-/// Builds the light-space maps (the expensive resolution-independent part).
-pub(crate) fn prepare<'a>(
-    scene: &'a Scene,
-    set: &'a StrandSet,
-    material: &'a CompiledMaterial,
-    cache: &'a TableCache,
-    q: &Quality,
-    cancel: &AtomicBool,
-) -> Result<Prepared<'a>, RenderError> {
-    let timing = std::env::var_os("TRESS_RENDER_TIMING").is_some();
-    let t0 = std::time::Instant::now();
-    let hair = Hair::new(set);
-    if timing {
-        eprintln!("hair prep: {:?}", t0.elapsed());
-    }
-    let (lo, hi) = if set.points.is_empty() {
-        match &scene.head {
-            Some(h) => (h.center - h.radii, h.center + h.radii),
-            None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
-        }
-    } else {
-        sane_bounds(set.bounds())
-    };
-    let center = 0.5 * (lo + hi);
-    let radius = (0.5 * (hi - lo).length()).max(1e-3);
-    let mut doms = Vec::with_capacity(scene.lights.len());
-    for l in &scene.lights {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(RenderError::Cancelled);
-        }
-        let t0 = std::time::Instant::now();
-        doms.push(DeepOpacityMap::build(
-            l,
-            &hair,
-            center,
-            radius,
-            q.dom_res,
-            q.dom_layers,
-        ));
-        if timing {
-            eprintln!("shadow map {}: {:?}", q.dom_res, t0.elapsed());
+impl<'a> Prepared<'a> {
+    /// Joins the shadows built for `set` in `scene` with the material's shading.
+    pub fn new(
+        scene: &'a Scene,
+        set: &'a StrandSet,
+        material: &'a CompiledMaterial,
+        cache: &'a TableCache,
+        shadows: &'a Shadows,
+    ) -> Prepared<'a> {
+        let mut ph = crate::timing::Phases::start();
+        let shading = Shading::new(material, cache);
+        ph.mark("shader prep");
+        Prepared {
+            hair: Hair {
+                set,
+                prep: &shadows.hair,
+            },
+            doms: &shadows.doms,
+            shading,
+            scene,
         }
     }
-    let t0 = std::time::Instant::now();
-    let shading = Shading::new(material, cache);
-    if timing {
-        eprintln!("shader prep: {:?}", t0.elapsed());
-    }
-    Ok(Prepared {
-        hair,
-        doms,
-        shading,
-        scene,
-    })
 }
 
 struct View {
@@ -346,6 +363,9 @@ pub(crate) fn render_view(
     let view = View::new(p.scene, width, height);
     let near = 1e-3 * (p.scene.camera.target - p.scene.camera.eye).length();
     let hair = &p.hair;
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
     let nseg = hair.segment_count();
     let mut ph = crate::timing::Phases::start();
 
@@ -741,7 +761,7 @@ fn shade_tile(
                 out.head += shade_head(p, e, hh.pos) * wgt;
             } else {
                 let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
-                for (li, (l, dom)) in p.scene.lights.iter().zip(&p.doms).enumerate() {
+                for (li, (l, dom)) in p.scene.lights.iter().zip(p.doms).enumerate() {
                     let inc = l.incident(pos);
                     let vis = match &p.scene.head {
                         Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
@@ -780,7 +800,7 @@ fn shade_tile(
 fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
     let n = ellipsoid_normal(e, pos);
     let mut out = Rgb::ZERO;
-    for (l, dom) in p.scene.lights.iter().zip(&p.doms) {
+    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
         let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
         let c = n.dot(inc.wi);
         if c <= 0.0 {
@@ -824,7 +844,7 @@ fn insert(slots: &mut [Frag], count: &mut u8, rem_trans: &mut f32, rem_rep: &mut
     *count = (n_keep + 1) as u8;
 }
 
-/// Renders with the given preparation at full settings.
+/// Renders at full settings.
 pub(crate) fn render_full(
     scene: &Scene,
     set: &StrandSet,
@@ -835,13 +855,10 @@ pub(crate) fn render_full(
 ) -> Result<Aovs, RenderError> {
     let q = Quality::for_settings(settings);
     progress(0.0);
-    let t0 = std::time::Instant::now();
-    let p = prepare(scene, set, material, crate::table_cache(), &q, cancel)?;
-    if std::env::var_os("TRESS_RENDER_TIMING").is_some() {
-        eprintln!("prepare (shadow maps): {:?}", t0.elapsed());
-    }
+    let shadows = Shadows::build(scene, set, &q, cancel)?;
+    let p = Prepared::new(scene, set, material, crate::table_cache(), &shadows);
     progress(0.15);
-    let a = render_view(
+    render_view(
         &p,
         settings.width,
         settings.height,
@@ -851,6 +868,5 @@ pub(crate) fn render_full(
         progress,
         (0.15, 1.0),
         cancel,
-    )?;
-    Ok(a)
+    )
 }

@@ -424,3 +424,84 @@ fn exr_has_one_layer_per_aov_and_png_is_written_atomically() {
     assert!(e.to_string().contains("missing"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Every level of a preview, in order.
+fn preview_images(
+    session: Option<&mut PreviewSession>,
+    s: &Scene,
+    hair: &StrandSet,
+    m: &CompiledMaterial,
+    settings: &RenderSettings,
+) -> Vec<Aovs> {
+    let mut out = Vec::new();
+    let cancel = AtomicBool::new(false);
+    let mut keep = |a: &Aovs, _: PreviewStep| out.push(a.clone());
+    match session {
+        Some(p) => p.render(s, hair, m, settings, &cancel, &mut keep),
+        None => render_preview(s, hair, m, settings, &cancel, &mut keep),
+    }
+    .unwrap();
+    out
+}
+
+#[test]
+fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new_lights() {
+    let (hair, head) = small_groom(1500);
+    let s = scene(&hair, head);
+    let settings = RenderSettings {
+        width: 96,
+        height: 96,
+        samples: 2,
+        threads: 2,
+        ..Default::default()
+    };
+    let brunette = example("brunette.json");
+    let blonde = example("blonde.json");
+    let mut session = PreviewSession::new();
+    assert!(!session.reuses_shadows(&s, &hair, &settings));
+    let first = preview_images(Some(&mut session), &s, &hair, &brunette, &settings);
+    assert_eq!(first, preview_images(None, &s, &hair, &brunette, &settings));
+
+    // A material edit reuses the shadow maps, and every level equals a fresh preview.
+    assert!(session.reuses_shadows(&s, &hair, &settings));
+    let edited = preview_images(Some(&mut session), &s, &hair, &blonde, &settings);
+    assert_ne!(edited.last(), first.last(), "the material change shows");
+    assert_eq!(edited, preview_images(None, &s, &hair, &blonde, &settings));
+
+    // Moved lights: the maps are rebuilt (a kept map would shadow from the old direction).
+    let mut moved = s.clone();
+    moved.lights.truncate(1);
+    moved.lights[0].kind = LightKind::Directional {
+        direction: Vec3::new(0.3, -1.0, 0.2).normalize(),
+    };
+    assert!(!session.reuses_shadows(&moved, &hair, &settings));
+    let relit = preview_images(Some(&mut session), &moved, &hair, &blonde, &settings);
+    assert_eq!(
+        relit,
+        preview_images(None, &moved, &hair, &blonde, &settings)
+    );
+
+    // Other strands: rebuilt too.
+    let (other, _) = small_groom(1200);
+    assert!(!session.reuses_shadows(&moved, &other, &settings));
+    let regroomed = preview_images(Some(&mut session), &moved, &other, &blonde, &settings);
+    assert_eq!(
+        regroomed,
+        preview_images(None, &moved, &other, &blonde, &settings)
+    );
+    // A different image size changes the shadow map quality: rebuilt.
+    let bigger = RenderSettings {
+        width: 400,
+        height: 400,
+        ..settings
+    };
+    assert!(!session.reuses_shadows(&moved, &other, &bigger));
+
+    // A cancelled rebuild keeps nothing half built; the next render is complete and right.
+    let cancel = AtomicBool::new(true);
+    let r = session.render(&s, &hair, &blonde, &settings, &cancel, &mut |_, _| {});
+    assert!(matches!(r, Err(RenderError::Cancelled)), "{r:?}");
+    assert!(!session.reuses_shadows(&s, &hair, &settings));
+    let again = preview_images(Some(&mut session), &s, &hair, &blonde, &settings);
+    assert_eq!(again, edited);
+}
