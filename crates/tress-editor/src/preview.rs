@@ -195,7 +195,9 @@ impl Drop for PreviewWorker {
 type Wake = Arc<dyn Fn() + Send + Sync>;
 
 fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResult>>>, wake: Wake) {
-    let mut grooms: HashMap<(String, usize), Arc<tress_hair::Groom>> = HashMap::new();
+    let mut grooms: HashMap<(String, usize), Arc<crate::render_glue::PreviewHair>> = HashMap::new();
+    // Shadow maps and hair preparation survive edits that keep the hair and lights.
+    let mut session = tress_render::PreviewSession::new();
     while let Ok(mut req) = rx.recv() {
         // Only the newest request matters.
         while let Ok(newer) = rx.try_recv() {
@@ -213,9 +215,9 @@ fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResul
         let key = (req.settings.style.clone(), req.settings.strands);
         let groom = grooms
             .entry(key)
-            .or_insert_with(|| Arc::new(crate::render_glue::groom(&req.settings)))
+            .or_insert_with(|| Arc::new(crate::render_glue::PreviewHair::new(&req.settings)))
             .clone();
-        if let Err(message) = crate::render_glue::render(&req, &groom, &|f| {
+        if let Err(message) = crate::render_glue::render(&req, &groom, &mut session, &|f| {
             publish(PreviewResult::Frame(Arc::new(f)))
         }) {
             publish(PreviewResult::Error {

@@ -4,7 +4,7 @@
 use std::sync::atomic::Ordering;
 
 use tress_hair::{Groom, GroomParams, HairShape, Style};
-use tress_render::{Aovs, RenderSettings, Scene};
+use tress_render::{Aovs, PreviewSession, RenderSettings, Scene};
 
 use crate::preview::{PreviewFrame, PreviewRequest, PreviewSettings};
 
@@ -24,6 +24,24 @@ pub fn groom(s: &PreviewSettings) -> Groom {
         ..GroomParams::default()
     };
     tress_hair::generate(&p)
+}
+
+/// A preview groom and its framing bounds, kept together by the preview worker: the bounds
+/// sort a sample of the points (milliseconds), too slow to redo on every edit.
+pub struct PreviewHair {
+    /// The groom of [`groom`].
+    pub groom: Groom,
+    /// `tress_render::framing_bounds` of the groom and its head.
+    pub bounds: (glam::Vec3, glam::Vec3),
+}
+
+impl PreviewHair {
+    /// Generates the groom of the hair pickers and frames it.
+    pub fn new(s: &PreviewSettings) -> PreviewHair {
+        let groom = groom(s);
+        let bounds = tress_render::framing_bounds(&groom.strands, groom.head.as_ref());
+        PreviewHair { groom, bounds }
+    }
 }
 
 fn to_frame(
@@ -63,18 +81,21 @@ fn to_frame(
 }
 
 /// Renders one request progressively, calling `emit` with each refined image; returns when
-/// done or cancelled. `Err` is the message shown over the preview.
+/// done or cancelled. `session` keeps the hair preparation and shadow maps of the previous
+/// request, so an edit that changes only the material re-renders only the shading. `Err` is
+/// the message shown over the preview.
 pub fn render(
     req: &PreviewRequest,
-    groom: &Groom,
+    hair: &PreviewHair,
+    session: &mut PreviewSession,
     emit: &(dyn Fn(PreviewFrame) + Sync),
 ) -> Result<(), String> {
     let compiled = tress_graph::compile(&req.doc, &req.base_dir).map_err(|d| d.to_string())?;
     if req.cancel.load(Ordering::Relaxed) {
         return Ok(());
     }
-    let bounds = tress_render::framing_bounds(&groom.strands, groom.head.as_ref());
-    let scene = Scene::framed(bounds, &req.settings.light_preset, groom.head)
+    let groom = &hair.groom;
+    let scene = Scene::framed(hair.bounds, &req.settings.light_preset, groom.head)
         .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?
         // Camera and lights turn together, so a preset keeps its look from every side.
         .orbit_rig(req.settings.orbit_deg);
@@ -86,7 +107,7 @@ pub fn render(
         seed: 0,
         exposure: 0.0,
     };
-    let r = tress_render::render_preview(
+    let r = session.render(
         &scene,
         &groom.strands,
         &compiled,
