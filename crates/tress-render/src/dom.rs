@@ -5,7 +5,7 @@
 //! are summed: integer addition is associative (float is not), so the map is identical
 //! whatever the thread count or scheduling, and no atomics contend in the hot loop.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -119,7 +119,9 @@ pub(crate) struct DeepOpacityMap {
 }
 
 impl DeepOpacityMap {
-    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`).
+    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`);
+    /// `None` when `cancel` was raised meanwhile.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn build(
         light: &Light,
         hair: &Hair,
@@ -127,7 +129,8 @@ impl DeepOpacityMap {
         radius: f32,
         res: usize,
         layers: usize,
-    ) -> DeepOpacityMap {
+        cancel: &AtomicBool,
+    ) -> Option<DeepOpacityMap> {
         let view = LightView::new(light, center, radius, res);
         let extent = match light.kind {
             LightKind::Directional { .. } => 2.0 * radius,
@@ -145,17 +148,26 @@ impl DeepOpacityMap {
         // Pass 1: the nearest hair depth per texel (positive floats order like their bits).
         // Each worker keeps a private map, merged by min: exact, so independent of scheduling.
         let nchunks = nseg.div_ceil(chunk);
-        let zmin_bits = per_worker(nchunks, texels, f32::INFINITY.to_bits(), |c, zmin| {
-            for s in c * chunk..((c + 1) * chunk).min(nseg) {
-                walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
-                    let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
-                    if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
-                        let t = &mut zmin[y as usize * res + x as usize];
-                        *t = (*t).min(z.max(0.0).to_bits());
-                    }
-                });
-            }
-        });
+        let zmin_bits = per_worker(
+            nchunks,
+            texels,
+            f32::INFINITY.to_bits(),
+            cancel,
+            |c, zmin| {
+                for s in c * chunk..((c + 1) * chunk).min(nseg) {
+                    walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
+                        let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
+                        if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
+                            let t = &mut zmin[y as usize * res + x as usize];
+                            *t = (*t).min(z.max(0.0).to_bits());
+                        }
+                    });
+                }
+            },
+        );
+        if cancel.load(Ordering::Relaxed) {
+            return None;
+        }
         let zmin: Vec<f32> = merge(zmin_bits, |a, b| a.min(b))
             .into_par_iter()
             .map(f32::from_bits)
@@ -210,7 +222,7 @@ impl DeepOpacityMap {
         // Fixed-point counts in private per-worker maps, merged by (wrapping) integer addition:
         // exact and associative, so the map does not depend on the thread count.
         let lf = layers as f32;
-        let acc = per_worker(nchunks, texels * layers, 0u32, |c, acc| {
+        let acc = per_worker(nchunks, texels * layers, 0u32, cancel, |c, acc| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, area| {
                     let p = uv - Vec2::splat(0.5);
@@ -243,6 +255,9 @@ impl DeepOpacityMap {
             }
         });
         ph.mark("dom splat");
+        if cancel.load(Ordering::Relaxed) {
+            return None;
+        }
         let raw: Vec<f32> = merge(acc, u32::wrapping_add)
             .into_par_iter()
             .map(|a| a as f32 / FIXED)
@@ -257,7 +272,7 @@ impl DeepOpacityMap {
             }
         });
         ph.mark("dom cumulative");
-        DeepOpacityMap {
+        Some(DeepOpacityMap {
             view,
             res,
             layers,
@@ -265,7 +280,7 @@ impl DeepOpacityMap {
             extent,
             bins,
             cumulative,
-        }
+        })
     }
 
     /// The number of hairs between `p` and the light (bilinear across texels, linear within a
@@ -316,10 +331,12 @@ impl DeepOpacityMap {
 /// Runs `f(chunk, map)` for every chunk in `0..nchunks`, each worker thread filling its own
 /// map of `len` values starting at `init` (chunks are handed out dynamically); returns the
 /// maps. Only for associative, commutative merges: which worker took which chunk varies.
+/// Raising `cancel` stops handing out chunks (the maps are then incomplete).
 fn per_worker<T: Copy + Send + Sync>(
     nchunks: usize,
     len: usize,
     init: T,
+    cancel: &AtomicBool,
     f: impl Fn(usize, &mut [T]) + Sync,
 ) -> Vec<Vec<T>> {
     let workers = rayon::current_num_threads().clamp(1, 8).min(nchunks.max(1));
@@ -330,7 +347,7 @@ fn per_worker<T: Copy + Send + Sync>(
             let mut map = vec![init; len];
             loop {
                 let c = next.fetch_add(1, Ordering::Relaxed);
-                if c >= nchunks {
+                if c >= nchunks || cancel.load(Ordering::Relaxed) {
                     break;
                 }
                 f(c, &mut map);

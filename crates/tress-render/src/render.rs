@@ -233,14 +233,10 @@ impl Shadows {
             if cancel.load(Ordering::Relaxed) {
                 return Err(RenderError::Cancelled);
             }
-            doms.push(DeepOpacityMap::build(
-                l,
-                &hair,
-                center,
-                radius,
-                q.dom_res,
-                q.dom_layers,
-            ));
+            doms.push(
+                DeepOpacityMap::build(l, &hair, center, radius, q.dom_res, q.dom_layers, cancel)
+                    .ok_or(RenderError::Cancelled)?,
+            );
             ph.mark("shadow map");
         }
         Ok(Shadows { hair: prep, doms })
