@@ -28,31 +28,54 @@ impl HairPrep {
     /// Prepares `set` (already validated).
     pub fn new(set: &StrandSet) -> HairPrep {
         let n = set.strand_count();
-        let ranges: Vec<_> = (0..n).map(|s| set.strand(s)).collect();
-        let (seg_point, seg_strand): (Vec<u32>, Vec<u32>) = ranges
-            .par_iter()
-            .enumerate()
-            .flat_map_iter(|(s, r)| {
-                (r.start..r.end.saturating_sub(1)).map(move |i| (i as u32, s as u32))
-            })
-            .unzip();
-        let mut tangents = vec![Vec3::X; set.points.len()];
         let pts = &set.points;
-        // Per strand in parallel; every tangent depends only on its neighbours. The strands'
-        // points are consecutive from 0 (validated offsets), so the tangents split into one
-        // slice per strand.
-        let mut parts = Vec::with_capacity(n);
-        let mut rest: &mut [Vec3] = &mut tangents;
-        for r in &ranges {
-            let (mine, tail) = rest.split_at_mut(r.len().min(rest.len()));
-            parts.push((r.clone(), mine));
-            rest = tail;
+        // Groups of whole strands, each owning a consecutive run of points and of segments
+        // (validated offsets rise from 0), filled in parallel.
+        const GROUP: usize = 256;
+        let mut tangents = vec![Vec3::X; pts.len()];
+        let nseg: usize = (0..n).map(|s| set.strand(s).len().saturating_sub(1)).sum();
+        let mut seg_point = vec![0u32; nseg];
+        let mut seg_strand = vec![0u32; nseg];
+        let mut groups = Vec::with_capacity(n.div_ceil(GROUP));
+        let (mut t_rest, mut p_rest, mut s_rest): (&mut [Vec3], &mut [u32], &mut [u32]) =
+            (&mut tangents, &mut seg_point, &mut seg_strand);
+        for g in (0..n).step_by(GROUP) {
+            let strands = g..(g + GROUP).min(n);
+            let points: usize = strands.clone().map(|s| set.strand(s).len()).sum();
+            let segs: usize = strands
+                .clone()
+                .map(|s| set.strand(s).len().saturating_sub(1))
+                .sum();
+            let (points, segs) = (
+                points.min(t_rest.len()),
+                segs.min(p_rest.len()).min(s_rest.len()),
+            );
+            let (t, tr) = std::mem::take(&mut t_rest).split_at_mut(points);
+            let (p, pr) = std::mem::take(&mut p_rest).split_at_mut(segs);
+            let (q, qr) = std::mem::take(&mut s_rest).split_at_mut(segs);
+            (t_rest, p_rest, s_rest) = (tr, pr, qr);
+            groups.push((strands, t, p, q));
         }
-        parts.into_par_iter().for_each(|(r, out)| {
-            for (o, i) in out.iter_mut().zip(r.start..r.end) {
-                let a = if i > r.start { pts[i - 1] } else { pts[i] };
-                let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
-                *o = (b - a).try_normalize().unwrap_or(Vec3::X);
+        groups.into_par_iter().for_each(|(strands, tan, sp, ss)| {
+            let (mut ti, mut si) = (0, 0);
+            for s in strands {
+                let r = set.strand(s);
+                // Every tangent depends only on its neighbours.
+                for i in r.clone() {
+                    let a = if i > r.start { pts[i - 1] } else { pts[i] };
+                    let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
+                    if let Some(o) = tan.get_mut(ti) {
+                        *o = (b - a).try_normalize().unwrap_or(Vec3::X);
+                    }
+                    ti += 1;
+                }
+                for i in r.start..r.end.saturating_sub(1) {
+                    if let (Some(p), Some(q)) = (sp.get_mut(si), ss.get_mut(si)) {
+                        *p = i as u32;
+                        *q = s as u32;
+                    }
+                    si += 1;
+                }
             }
         });
         HairPrep {
