@@ -1,7 +1,9 @@
 //! Measures the editor's two interactive budgets without a window:
 //! - the UI frame time (building the whole editor UI in a headless egui context) while the
 //!   preview renders in the background, worst and mean;
-//! - the latency from an edit to the first coarse preview image, and to the final one.
+//! - the latency from an edit to the first coarse preview image, and to the final one;
+//! - the same first-image latency for an edit made while the previous preview still refines
+//!   (the stale render has to stop first).
 //!
 //! `cargo run --release -p tress-editor --example measure [GRAPH.json]`
 
@@ -62,9 +64,44 @@ fn main() {
         last[last.len() - 1],
         first.len()
     );
+
+    // 2. An edit while the previous preview is still refining: the stale render must stop
+    // promptly, so the new coarse image is not late.
+    let mut during = Vec::new();
+    for k in 0..8 {
+        let mut s = EditorState::from_document(doc.clone(), None);
+        s.set_input(
+            &lobe,
+            "intensity",
+            Some(InputValue::Float(0.6 - 0.05 * k as f64)),
+            false,
+        );
+        doc = s.doc.clone();
+        w.request(&doc, base.clone(), &settings);
+        wait_first(&mut w, Duration::from_secs(60));
+        // The half and full resolution levels are now rendering.
+        std::thread::sleep(Duration::from_millis(5 + 10 * k));
+        let mut s = EditorState::from_document(doc.clone(), None);
+        s.set_input(
+            &lobe,
+            "intensity",
+            Some(InputValue::Float(0.3 + 0.05 * k as f64)),
+            false,
+        );
+        doc = s.doc.clone();
+        w.request(&doc, base.clone(), &settings);
+        during.push(wait_first(&mut w, Duration::from_secs(60)));
+    }
+    during.sort_by(f64::total_cmp);
+    println!(
+        "edit during a refinement → its first coarse image: median {:.1} ms, worst {:.1} ms ({} edits)",
+        during[during.len() / 2],
+        during[during.len() - 1],
+        during.len()
+    );
     drop(w);
 
-    // 2. UI frames while the preview renders: an edit every frame (a slider drag).
+    // 3. UI frames while the preview renders: an edit every frame (a slider drag).
     let opts = AppOptions {
         config_dir: None,
         offer_recovery: false,
@@ -139,5 +176,23 @@ fn wait_final(w: &mut PreviewWorker, timeout: Duration) -> (f64, f64) {
         }
     }
     eprintln!("preview did not finish within {timeout:?}");
+    std::process::exit(1);
+}
+
+/// Waits for the first image of the newest request; returns its latency in ms.
+fn wait_first(w: &mut PreviewWorker, timeout: Duration) -> f64 {
+    let t0 = Instant::now();
+    let gen = w.generation();
+    while t0.elapsed() < timeout {
+        match w.poll() {
+            Some(PreviewResult::Frame(f)) if f.generation == gen => return f.latency_ms,
+            Some(PreviewResult::Error { message, .. }) => {
+                eprintln!("preview error: {message}");
+                std::process::exit(1);
+            }
+            _ => std::thread::sleep(Duration::from_micros(300)),
+        }
+    }
+    eprintln!("preview did not start within {timeout:?}");
     std::process::exit(1);
 }

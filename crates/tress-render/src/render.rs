@@ -388,6 +388,9 @@ pub(crate) fn render_view(
         .collect();
 
     ph.mark("project");
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
     // Tile edge in pixels: smaller tiles duplicate more segments across bins.
     let tile: usize = 32;
     let tiles_x = w.div_ceil(tile);
@@ -424,6 +427,9 @@ pub(crate) fn render_view(
         })
         .collect();
     ph.mark("bin");
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
     // Largest tiles first (their cost is about their entry count), so the last tile to
     // finish is a small one; the order does not change any tile's result.
     let tile_entries: Vec<usize> = (0..ntiles)
@@ -446,7 +452,7 @@ pub(crate) fn render_view(
             let y0 = ty * tile;
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
-            let out = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q);
+            let out = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q, cancel)?;
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
@@ -543,7 +549,8 @@ fn render_tile(
     (x0, y0, tw, th): (usize, usize, usize, usize),
     pattern: &[Vec2],
     q: &Quality,
-) -> TileOut {
+    cancel: &AtomicBool,
+) -> Option<TileOut> {
     let k = q.k;
     let npx = tw * th;
     let mut frags = vec![EMPTY; npx * k];
@@ -698,7 +705,12 @@ fn render_tile(
         }
     }
 
-    shade_tile(p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k)
+    if cancel.load(Ordering::Relaxed) {
+        return None;
+    }
+    shade_tile(
+        p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k, cancel,
+    )
 }
 
 /// Shades a rasterized tile front to back.
@@ -713,7 +725,8 @@ fn shade_tile(
     rem_rep: &[Frag],
     heads: &[Option<HeadHit>],
     k: usize,
-) -> TileOut {
+    cancel: &AtomicBool,
+) -> Option<TileOut> {
     let npx = count.len();
     let mut pixels = vec![PixelOut::default(); npx];
     let mut lights = vec![
@@ -725,6 +738,10 @@ fn shade_tile(
         p.scene.lights.len()
     ];
     for i in 0..npx {
+        // A tile's shading takes milliseconds: a stale preview should not wait for it.
+        if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
+            return None;
+        }
         let n = count[i] as usize;
         if n == 0 {
             continue;
@@ -789,7 +806,7 @@ fn shade_tile(
         out.alpha = (1.0 - trans).clamp(0.0, 1.0);
         pixels[i] = out;
     }
-    TileOut { pixels }
+    Some(TileOut { pixels })
 }
 
 /// Lambertian radiance of the head at `pos`, shadowed by the hair in front of each light.
