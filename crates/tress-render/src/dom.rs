@@ -245,7 +245,7 @@ impl DeepOpacityMap {
                         }
                         let q = layer_position((z - zs) / extent, lf);
                         let k = (q as usize).min(layers - 1);
-                        let v = round_to_u32(area * w * FIXED);
+                        let v = (area * w * FIXED).round() as u32;
                         if v > 0 {
                             let a = &mut acc[t * layers + k];
                             *a = a.wrapping_add(v);
@@ -377,18 +377,6 @@ fn merge<T: Copy + Send + Sync>(mut maps: Vec<Vec<T>>, op: impl Fn(T, T) -> T + 
     out
 }
 
-/// `x.round() as u32` for the splat weights without the libm call the x86-64 baseline makes
-/// for `round` (the same result for every input: half rounds up, NaN gives 0, saturating).
-#[inline(always)]
-fn round_to_u32(x: f32) -> u32 {
-    let t = x as u32;
-    if x - t as f32 >= 0.5 {
-        t.saturating_add(1)
-    } else {
-        t
-    }
-}
-
 /// A separable [1 2 1]/4 blur across texels of every layer: softens the shadow of single
 /// clumps at texel scale (which would otherwise read as blotches) while keeping the total.
 fn blur_layers(src: &[f32], res: usize, layers: usize) -> Vec<f32> {
@@ -452,31 +440,6 @@ fn walk_segment(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn round_to_u32_matches_round() {
-        let mut x = 0.0f32;
-        let mut checked = 0;
-        while x < 3.0e5 {
-            for v in [x, x + 0.5, f32::from_bits(x.to_bits() + 1), x * 1.37] {
-                assert_eq!(round_to_u32(v), v.round() as u32, "{v}");
-                checked += 1;
-            }
-            x = x * 1.0001 + 0.013;
-        }
-        for v in [
-            -0.7f32,
-            -0.2,
-            0.49999997,
-            4.0e9,
-            5.0e9,
-            f32::NAN,
-            f32::INFINITY,
-        ] {
-            assert_eq!(round_to_u32(v), v.round() as u32, "{v}");
-        }
-        assert!(checked > 1000);
-    }
 
     #[test]
     fn merge_folds_every_map() {
