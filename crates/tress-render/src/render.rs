@@ -463,19 +463,20 @@ pub(crate) fn render_view(
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    let mut tiles: Vec<Option<TileOut>> = (0..ntiles).map(|_| None).collect();
-    for (&t, out) in order.iter().zip(rendered) {
-        tiles[t] = Some(out.ok_or(RenderError::Cancelled)?);
-    }
-    let tiles: Vec<TileOut> = tiles.into_iter().flatten().collect();
-    if tiles.len() != ntiles {
-        return Err(RenderError::Cancelled);
+    let rendered: Vec<TileOut> = rendered
+        .into_iter()
+        .collect::<Option<_>>()
+        .ok_or(RenderError::Cancelled)?;
+    // Where each tile's output sits in `rendered`.
+    let mut slot = vec![0usize; ntiles];
+    for (i, &t) in order.iter().enumerate() {
+        slot[t] = i;
     }
     ph.mark("tiles");
     let aovs = Aovs::assemble(width, height, p.scene.background, |x, y| {
         let t = (y / tile) * tiles_x + x / tile;
         let tw = tile.min(w - (t % tiles_x) * tile);
-        &tiles[t].pixels[(y % tile) * tw + x % tile]
+        &rendered[slot[t]].pixels[(y % tile) * tw + x % tile]
     });
     ph.mark("assemble");
     Ok(aovs)

@@ -14,12 +14,14 @@ pub(crate) struct Phases {
 }
 
 impl Phases {
+    /// Starts timing (does nothing unless `TRESS_RENDER_TIMING` is set).
     pub fn start() -> Phases {
         Phases {
             last: enabled().then(Instant::now),
         }
     }
 
+    /// Prints the time since the previous mark (or the start) as `name`.
     pub fn mark(&mut self, name: &str) {
         if let Some(t) = self.last {
             let now = Instant::now();
