@@ -141,8 +141,7 @@ pub struct Aovs {
 }
 
 impl Aovs {
-    /// Gathers the per-pixel results `at(x, y)` into the AOV images, row by row in parallel
-    /// (every pixel is written, so nothing is filled first).
+    /// Gathers the per-pixel results `at(x, y)` into the AOV images, row by row in parallel.
     fn assemble<'a>(
         width: u32,
         height: u32,
@@ -151,7 +150,8 @@ impl Aovs {
     ) -> Aovs {
         let w = width as usize;
         let n = w * height as usize;
-        // Placeholders, overwritten below (a parallel fill: the serial one was measurable).
+        // Placeholders, every one overwritten below; filled in parallel (a serial fill of the
+        // eight color images was a measurable serial step).
         let filled = |v: Rgb| {
             let mut out = Vec::with_capacity(n);
             out.par_extend(rayon::iter::repeat_n(v, n));
@@ -297,14 +297,10 @@ fn check_hair(h: &StrandSet) -> Result<(), RenderError> {
             "strand offsets must rise from 0 to the point count".into(),
         ));
     }
-    if let Some(i) = h.points.par_iter().position_first(|p| !p.is_finite()) {
+    if let Some(i) = h.points.iter().position(|p| !p.is_finite()) {
         return Err(RenderError::Hair(format!("point {i} is not finite")));
     }
-    if let Some(i) = h
-        .radii
-        .par_iter()
-        .position_first(|r| !r.is_finite() || *r < 0.0)
-    {
+    if let Some(i) = h.radii.iter().position(|r| !r.is_finite() || *r < 0.0) {
         return Err(RenderError::Hair(format!(
             "radius {i} must be finite and not negative"
         )));

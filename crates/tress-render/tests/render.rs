@@ -504,4 +504,7 @@ fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new
     assert!(!session.reuses_shadows(&s, &hair, &settings));
     let again = preview_images(Some(&mut session), &s, &hair, &blonde, &settings);
     assert_eq!(again, edited);
+    assert!(session.reuses_shadows(&s, &hair, &settings));
+    session.clear();
+    assert!(!session.reuses_shadows(&s, &hair, &settings));
 }
