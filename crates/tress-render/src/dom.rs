@@ -1,10 +1,11 @@
 //! Deep opacity maps: per light, a light-space grid of hair counts by depth, giving every
 //! shading point the (fractional) number of hairs n between it and the light.
 //!
-//! Splats are accumulated in fixed point with atomic integer adds, so the map is identical
-//! whatever the thread count or scheduling (integer addition is associative; float is not).
+//! Splats are accumulated in fixed point, each worker into its own integer map, and the maps
+//! are summed: integer addition is associative (float is not), so the map is identical
+//! whatever the thread count or scheduling, and no atomics contend in the hot loop.
 
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
@@ -118,7 +119,9 @@ pub(crate) struct DeepOpacityMap {
 }
 
 impl DeepOpacityMap {
-    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`).
+    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`);
+    /// `None` when `cancel` was raised meanwhile.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn build(
         light: &Light,
         hair: &Hair,
@@ -126,7 +129,8 @@ impl DeepOpacityMap {
         radius: f32,
         res: usize,
         layers: usize,
-    ) -> DeepOpacityMap {
+        cancel: &AtomicBool,
+    ) -> Option<DeepOpacityMap> {
         let view = LightView::new(light, center, radius, res);
         let extent = match light.kind {
             LightKind::Directional { .. } => 2.0 * radius,
@@ -139,26 +143,36 @@ impl DeepOpacityMap {
         let texels = res * res;
         let nseg = hair.segment_count();
         let chunk = 4096;
+        let mut ph = crate::timing::Phases::start();
 
         // Pass 1: the nearest hair depth per texel (positive floats order like their bits).
-        let zmin: Vec<AtomicU32> = (0..texels)
-            .map(|_| AtomicU32::new(f32::INFINITY.to_bits()))
+        // Each worker keeps a private map, merged by min: exact, so independent of scheduling.
+        let nchunks = nseg.div_ceil(chunk);
+        let zmin_bits = per_worker(
+            nchunks,
+            texels,
+            f32::INFINITY.to_bits(),
+            cancel,
+            |c, zmin| {
+                for s in c * chunk..((c + 1) * chunk).min(nseg) {
+                    walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
+                        let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
+                        if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
+                            let t = &mut zmin[y as usize * res + x as usize];
+                            *t = (*t).min(z.max(0.0).to_bits());
+                        }
+                    });
+                }
+            },
+        );
+        if cancel.load(Ordering::Relaxed) {
+            return None;
+        }
+        let zmin: Vec<f32> = merge(zmin_bits, |a, b| a.min(b))
+            .into_par_iter()
+            .map(f32::from_bits)
             .collect();
-        (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
-            for s in c * chunk..((c + 1) * chunk).min(nseg) {
-                walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
-                    let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
-                    if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
-                        zmin[y as usize * res + x as usize]
-                            .fetch_min(z.max(0.0).to_bits(), Ordering::Relaxed);
-                    }
-                });
-            }
-        });
-        let zmin: Vec<f32> = zmin
-            .into_iter()
-            .map(|a| f32::from_bits(a.into_inner()))
-            .collect();
+        ph.mark("dom zmin");
         // Each texel starts at its own nearest hair, so the front hair of every texel lies in
         // the thin first layer; texels without hair borrow the nearest neighbour's start (for
         // the bilinear spill of splats and lookups).
@@ -203,10 +217,12 @@ impl DeepOpacityMap {
             }
         });
 
+        ph.mark("dom z0");
         // Pass 2: splat projected hair area (in texel² = hair count per texel) into layers.
-        let acc: Vec<AtomicU32> = (0..texels * layers).map(|_| AtomicU32::new(0)).collect();
+        // Fixed-point counts in private per-worker maps, merged by (wrapping) integer addition:
+        // exact and associative, so the map does not depend on the thread count.
         let lf = layers as f32;
-        (0..nseg.div_ceil(chunk)).into_par_iter().for_each(|c| {
+        let acc = per_worker(nchunks, texels * layers, 0u32, cancel, |c, acc| {
             for s in c * chunk..((c + 1) * chunk).min(nseg) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, area| {
                     let p = uv - Vec2::splat(0.5);
@@ -231,24 +247,32 @@ impl DeepOpacityMap {
                         let k = (q as usize).min(layers - 1);
                         let v = (area * w * FIXED).round() as u32;
                         if v > 0 {
-                            acc[t * layers + k].fetch_add(v, Ordering::Relaxed);
+                            let a = &mut acc[t * layers + k];
+                            *a = a.wrapping_add(v);
                         }
                     }
                 });
             }
         });
-        let raw: Vec<f32> = acc
-            .into_iter()
-            .map(|a| a.into_inner() as f32 / FIXED)
+        ph.mark("dom splat");
+        if cancel.load(Ordering::Relaxed) {
+            return None;
+        }
+        let raw: Vec<f32> = merge(acc, u32::wrapping_add)
+            .into_par_iter()
+            .map(|a| a as f32 / FIXED)
             .collect();
+        ph.mark("dom convert");
         let bins = blur_layers(&raw, res, layers);
+        ph.mark("dom blur");
         let mut cumulative = bins.clone();
         cumulative.par_chunks_mut(layers).for_each(|c| {
             for k in 1..c.len() {
                 c[k] += c[k - 1];
             }
         });
-        DeepOpacityMap {
+        ph.mark("dom cumulative");
+        Some(DeepOpacityMap {
             view,
             res,
             layers,
@@ -256,7 +280,7 @@ impl DeepOpacityMap {
             extent,
             bins,
             cumulative,
-        }
+        })
     }
 
     /// The number of hairs between `p` and the light (bilinear across texels, linear within a
@@ -302,6 +326,55 @@ impl DeepOpacityMap {
         }
         n
     }
+}
+
+/// Runs `f(chunk, map)` for every chunk in `0..nchunks`, each worker thread filling its own
+/// map of `len` values starting at `init` (chunks are handed out dynamically); returns the
+/// maps. Only for associative, commutative merges: which worker took which chunk varies.
+/// Raising `cancel` stops handing out chunks (the maps are then incomplete).
+fn per_worker<T: Copy + Send + Sync>(
+    nchunks: usize,
+    len: usize,
+    init: T,
+    cancel: &AtomicBool,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) -> Vec<Vec<T>> {
+    let workers = rayon::current_num_threads().clamp(1, 8).min(nchunks.max(1));
+    let next = AtomicUsize::new(0);
+    (0..workers)
+        .into_par_iter()
+        .map(|_| {
+            let mut map = vec![init; len];
+            loop {
+                let c = next.fetch_add(1, Ordering::Relaxed);
+                if c >= nchunks || cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                f(c, &mut map);
+            }
+            map
+        })
+        .collect()
+}
+
+/// Folds the maps of [`per_worker`] element-wise with `op` into the first one.
+fn merge<T: Copy + Send + Sync>(mut maps: Vec<Vec<T>>, op: impl Fn(T, T) -> T + Sync) -> Vec<T> {
+    if maps.is_empty() {
+        return Vec::new();
+    }
+    let mut out = maps.swap_remove(0);
+    if maps.is_empty() {
+        return out;
+    }
+    const BLOCK: usize = 16384;
+    out.par_chunks_mut(BLOCK).enumerate().for_each(|(b, o)| {
+        for m in &maps {
+            for (x, &y) in o.iter_mut().zip(&m[b * BLOCK..]) {
+                *x = op(*x, y);
+            }
+        }
+    });
+    out
 }
 
 /// A separable [1 2 1]/4 blur across texels of every layer: softens the shadow of single
@@ -361,5 +434,18 @@ fn walk_segment(
         if let Some((uv, z, k)) = view.project(p) {
             f(uv, z, 2.0 * r * k * piece);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merge_folds_every_map() {
+        let maps = vec![vec![1u32, 5, 9], vec![4, 2, 8], vec![7, 3, 1]];
+        assert_eq!(merge(maps.clone(), u32::wrapping_add), vec![12, 10, 18]);
+        assert_eq!(merge(maps, |a, b| a.min(b)), vec![1, 2, 1]);
+        assert!(merge(Vec::<Vec<u32>>::new(), u32::wrapping_add).is_empty());
     }
 }

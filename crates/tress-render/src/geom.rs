@@ -6,9 +6,9 @@ use rayon::prelude::*;
 
 use crate::ext::{Ellipsoid, StrandSet};
 
-/// Strands flattened into segments, with a smooth tangent per point.
-pub(crate) struct Hair<'a> {
-    pub set: &'a StrandSet,
+/// What the renderer derives from a strand set once: segments and a smooth tangent per point
+/// (owned, so a preview session can keep it across renders of the same strands).
+pub(crate) struct HairPrep {
     /// Tangent per point (root → tip), averaged over the adjacent segments.
     pub tangents: Vec<Vec3>,
     /// First point index of each segment.
@@ -17,56 +17,86 @@ pub(crate) struct Hair<'a> {
     pub seg_strand: Vec<u32>,
 }
 
-impl<'a> Hair<'a> {
+/// Strands flattened into segments: the set and its preparation together.
+#[derive(Clone, Copy)]
+pub(crate) struct Hair<'a> {
+    pub set: &'a StrandSet,
+    pub prep: &'a HairPrep,
+}
+
+impl HairPrep {
     /// Prepares `set` (already validated).
-    pub fn new(set: &'a StrandSet) -> Hair<'a> {
+    pub fn new(set: &StrandSet) -> HairPrep {
         let n = set.strand_count();
-        let mut seg_point = Vec::new();
-        let mut seg_strand = Vec::new();
-        for s in 0..n {
-            let r = set.strand(s);
-            for i in r.start..r.end.saturating_sub(1) {
-                seg_point.push(i as u32);
-                seg_strand.push(s as u32);
-            }
-        }
-        let mut tangents = vec![Vec3::X; set.points.len()];
         let pts = &set.points;
-        // Per strand in parallel; every tangent depends only on its neighbours.
-        let ranges: Vec<_> = (0..n).map(|s| set.strand(s)).collect();
-        let per: Vec<Vec<Vec3>> = ranges
-            .par_iter()
-            .map(|r| {
-                (r.start..r.end)
-                    .map(|i| {
-                        let a = if i > r.start { pts[i - 1] } else { pts[i] };
-                        let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
-                        (b - a).try_normalize().unwrap_or(Vec3::X)
-                    })
-                    .collect()
-            })
-            .collect();
-        for (r, t) in ranges.iter().zip(per) {
-            tangents[r.clone()].copy_from_slice(&t);
+        // Groups of whole strands, each owning a consecutive run of points and of segments
+        // (validated offsets rise from 0), filled in parallel.
+        const GROUP: usize = 256;
+        let mut tangents = vec![Vec3::X; pts.len()];
+        let nseg: usize = (0..n).map(|s| set.strand(s).len().saturating_sub(1)).sum();
+        let mut seg_point = vec![0u32; nseg];
+        let mut seg_strand = vec![0u32; nseg];
+        let mut groups = Vec::with_capacity(n.div_ceil(GROUP));
+        let (mut t_rest, mut p_rest, mut s_rest): (&mut [Vec3], &mut [u32], &mut [u32]) =
+            (&mut tangents, &mut seg_point, &mut seg_strand);
+        for g in (0..n).step_by(GROUP) {
+            let strands = g..(g + GROUP).min(n);
+            let points: usize = strands.clone().map(|s| set.strand(s).len()).sum();
+            let segs: usize = strands
+                .clone()
+                .map(|s| set.strand(s).len().saturating_sub(1))
+                .sum();
+            let (points, segs) = (
+                points.min(t_rest.len()),
+                segs.min(p_rest.len()).min(s_rest.len()),
+            );
+            let (t, tr) = std::mem::take(&mut t_rest).split_at_mut(points);
+            let (p, pr) = std::mem::take(&mut p_rest).split_at_mut(segs);
+            let (q, qr) = std::mem::take(&mut s_rest).split_at_mut(segs);
+            (t_rest, p_rest, s_rest) = (tr, pr, qr);
+            groups.push((strands, t, p, q));
         }
-        Hair {
-            set,
+        groups.into_par_iter().for_each(|(strands, tan, sp, ss)| {
+            let (mut ti, mut si) = (0, 0);
+            for s in strands {
+                let r = set.strand(s);
+                // Every tangent depends only on its neighbours.
+                for i in r.clone() {
+                    let a = if i > r.start { pts[i - 1] } else { pts[i] };
+                    let b = if i + 1 < r.end { pts[i + 1] } else { pts[i] };
+                    if let Some(o) = tan.get_mut(ti) {
+                        *o = (b - a).try_normalize().unwrap_or(Vec3::X);
+                    }
+                    ti += 1;
+                }
+                for i in r.start..r.end.saturating_sub(1) {
+                    if let (Some(p), Some(q)) = (sp.get_mut(si), ss.get_mut(si)) {
+                        *p = i as u32;
+                        *q = s as u32;
+                    }
+                    si += 1;
+                }
+            }
+        });
+        HairPrep {
             tangents,
             seg_point,
             seg_strand,
         }
     }
+}
 
+impl<'a> Hair<'a> {
     /// Number of segments.
     #[inline]
     pub fn segment_count(&self) -> usize {
-        self.seg_point.len()
+        self.prep.seg_point.len()
     }
 
     /// End points and radii of segment `s`.
     #[inline]
     pub fn segment_world(&self, s: usize) -> (Vec3, Vec3, f32, f32) {
-        let i = self.seg_point[s] as usize;
+        let i = self.prep.seg_point[s] as usize;
         let p = &self.set.points;
         let r = &self.set.radii;
         (p[i], p[i + 1], r[i], r[i + 1])
@@ -76,14 +106,14 @@ impl<'a> Hair<'a> {
     /// segment `s`.
     #[inline]
     pub fn point_on(&self, s: usize, u: f32) -> (Vec3, Vec3, u32, f32, Vec2) {
-        let i = self.seg_point[s] as usize;
-        let strand = self.seg_strand[s];
+        let i = self.prep.seg_point[s] as usize;
+        let strand = self.prep.seg_strand[s];
         let r = self.set.strand(strand as usize);
         let pos = self.set.points[i].lerp(self.set.points[i + 1], u);
-        let tan = self.tangents[i]
-            .lerp(self.tangents[i + 1], u)
+        let tan = self.prep.tangents[i]
+            .lerp(self.prep.tangents[i + 1], u)
             .try_normalize()
-            .unwrap_or(self.tangents[i]);
+            .unwrap_or(self.prep.tangents[i]);
         let nseg = (r.end - r.start).saturating_sub(1).max(1) as f32;
         let t = ((i - r.start) as f32 + u) / nseg;
         let uv = self

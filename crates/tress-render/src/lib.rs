@@ -17,8 +17,12 @@ mod geom;
 mod output;
 mod render;
 mod scene;
+mod timing;
 
 use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use rayon::prelude::*;
 
 use tress_shading::Rgb;
 
@@ -137,44 +141,80 @@ pub struct Aovs {
 }
 
 impl Aovs {
-    fn new(width: u32, height: u32, background: Rgb) -> Aovs {
-        let n = width as usize * height as usize;
-        Aovs {
+    /// Gathers the per-pixel results `at(x, y)` into the AOV images, row by row in parallel.
+    fn assemble<'a>(
+        width: u32,
+        height: u32,
+        background: Rgb,
+        at: impl Fn(usize, usize) -> &'a render::PixelOut + Sync,
+    ) -> Aovs {
+        let w = width as usize;
+        let n = w * height as usize;
+        // Placeholders, every one overwritten below; filled in parallel (a serial fill of the
+        // eight color images was a measurable serial step).
+        let filled = |v: Rgb| {
+            let mut out = Vec::with_capacity(n);
+            out.par_extend(rayon::iter::repeat_n(v, n));
+            out
+        };
+        let mut a = Aovs {
             width,
             height,
-            beauty: vec![background; n],
-            r: vec![Rgb::ZERO; n],
-            tt: vec![Rgb::ZERO; n],
-            trt: vec![Rgb::ZERO; n],
-            glint: vec![Rgb::ZERO; n],
-            back: vec![Rgb::ZERO; n],
-            forward: vec![Rgb::ZERO; n],
-            head: vec![Rgb::ZERO; n],
+            beauty: filled(background),
+            r: filled(Rgb::ZERO),
+            tt: filled(Rgb::ZERO),
+            trt: filled(Rgb::ZERO),
+            glint: filled(Rgb::ZERO),
+            back: filled(Rgb::ZERO),
+            forward: filled(Rgb::ZERO),
+            head: filled(Rgb::ZERO),
             alpha: vec![0.0; n],
             depth: vec![0.0; n],
             background,
+        };
+        if w == 0 {
+            return a;
         }
-    }
-
-    fn set(&mut self, i: usize, p: &render::PixelOut) {
-        let l = &p.lobes;
-        self.r[i] = l.r;
-        self.tt[i] = l.tt;
-        self.trt[i] = l.trt;
-        self.glint[i] = l.glint;
-        self.back[i] = l.back;
-        self.forward[i] = l.forward;
-        self.head[i] = p.head;
-        self.alpha[i] = p.alpha;
-        self.depth[i] = p.depth;
-        self.beauty[i] = l.r
-            + l.tt
-            + l.trt
-            + l.glint
-            + l.back
-            + l.forward
-            + p.head
-            + self.background * (1.0 - p.alpha);
+        (
+            a.beauty.par_chunks_mut(w),
+            a.r.par_chunks_mut(w),
+            a.tt.par_chunks_mut(w),
+            a.trt.par_chunks_mut(w),
+            a.glint.par_chunks_mut(w),
+            a.back.par_chunks_mut(w),
+            a.forward.par_chunks_mut(w),
+            a.head.par_chunks_mut(w),
+            a.alpha.par_chunks_mut(w),
+            a.depth.par_chunks_mut(w),
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(
+                |(y, (beauty, r, tt, trt, glint, back, forward, head, alpha, depth))| {
+                    for x in 0..w {
+                        let p = at(x, y);
+                        let l = &p.lobes;
+                        r[x] = l.r;
+                        tt[x] = l.tt;
+                        trt[x] = l.trt;
+                        glint[x] = l.glint;
+                        back[x] = l.back;
+                        forward[x] = l.forward;
+                        head[x] = p.head;
+                        alpha[x] = p.alpha;
+                        depth[x] = p.depth;
+                        beauty[x] = l.r
+                            + l.tt
+                            + l.trt
+                            + l.glint
+                            + l.back
+                            + l.forward
+                            + p.head
+                            + background * (1.0 - p.alpha);
+                    }
+                },
+            );
+        a
     }
 
     /// A color AOV by name (`beauty`, `r`, `tt`, `trt`, `glint`, `back`, `forward`, `head`).
@@ -268,15 +308,46 @@ fn check_hair(h: &StrandSet) -> Result<(), RenderError> {
     Ok(())
 }
 
+/// The thread pools of the thread counts asked for so far, newest last: building a pool
+/// spawns its threads, a measurable cost for a preview-sized render.
+static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+/// How many pools [`POOLS`] keeps.
+const POOLS_KEPT: usize = 4;
+
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, RenderError> {
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = pools.iter().position(|(t, _)| *t == threads) {
+        let entry = pools.remove(i);
+        let p = entry.1.clone();
+        pools.push(entry);
+        return Ok(p);
+    }
+    let p = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("tress-render-{i}"))
+            .build()
+            .map_err(|e| RenderError::Threads(e.to_string()))?,
+    );
+    if pools.len() >= POOLS_KEPT {
+        pools.remove(0);
+    }
+    pools.push((threads, p.clone()));
+    Ok(p)
+}
+
 fn with_threads<T: Send>(
     threads: usize,
     f: impl FnOnce() -> Result<T, RenderError> + Send,
 ) -> Result<T, RenderError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| RenderError::Threads(e.to_string()))?;
-    pool.install(f)
+    pool(threads)?.install(f)
+}
+
+/// The lobe tables shared by every render of the process (keyed on the lobe shapes, bounded
+/// in size): a material seen before does not rebuild them.
+pub(crate) fn table_cache() -> &'static ext::TableCache {
+    static CACHE: OnceLock<ext::TableCache> = OnceLock::new();
+    CACHE.get_or_init(ext::TableCache::new)
 }
 
 /// Renders `hair` with `material` in `scene`. `progress` receives the finished fraction in
@@ -323,7 +394,8 @@ pub fn preview_levels(settings: &RenderSettings) -> Vec<(u32, u32, u32)> {
 /// A progressive render for the editor: the levels of [`preview_levels`] (quarter, half, then
 /// full resolution), calling `on_image` with each finished image. The shadow maps are built
 /// once and shared by every level. Raising `cancel` stops between tiles; the images already
-/// delivered stay valid. Returns the last image.
+/// delivered stay valid. Returns the last image. (A [`PreviewSession`] also keeps the shadow
+/// maps from one preview to the next.)
 pub fn render_preview(
     scene: &Scene,
     hair: &StrandSet,
@@ -332,30 +404,132 @@ pub fn render_preview(
     cancel: &AtomicBool,
     on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
 ) -> Result<Aovs, RenderError> {
-    check_inputs(scene, hair, settings)?;
-    let levels = preview_levels(settings);
-    with_threads(settings.threads, || {
+    PreviewSession::new().render(scene, hair, material, settings, cancel, on_image)
+}
+
+/// Progressive previews that keep the prepared strands and the deep opacity maps from one
+/// render to the next while the strands, the lights and the shadow map quality stay the same
+/// (they do not depend on the material or the camera): after a material edit only the
+/// shading is redone. The images are bit for bit those of [`render_preview`].
+#[derive(Default)]
+pub struct PreviewSession {
+    cached: Option<CachedShadows>,
+}
+
+/// The shadows of one preview and the inputs they were built from.
+struct CachedShadows {
+    points: Vec<glam::Vec3>,
+    radii: Vec<f32>,
+    offsets: Vec<u32>,
+    lights: Vec<Light>,
+    head: Option<Ellipsoid>,
+    dom_res: usize,
+    dom_layers: usize,
+    shadows: render::Shadows,
+}
+
+impl CachedShadows {
+    fn matches(&self, scene: &Scene, hair: &StrandSet, q: &render::Quality) -> bool {
+        self.dom_res == q.dom_res
+            && self.dom_layers == q.dom_layers
+            && self.lights == scene.lights
+            && self.head == scene.head
+            && self.offsets == hair.offsets
+            && self.radii == hair.radii
+            && self.points == hair.points
+    }
+}
+
+impl PreviewSession {
+    /// A session with nothing kept yet.
+    pub fn new() -> PreviewSession {
+        PreviewSession::default()
+    }
+
+    /// Whether a preview of `hair` in `scene` at `settings` would reuse the kept shadow maps.
+    pub fn reuses_shadows(
+        &self,
+        scene: &Scene,
+        hair: &StrandSet,
+        settings: &RenderSettings,
+    ) -> bool {
         let q = render::Quality::for_settings(settings);
-        let cache = ext::TableCache::new();
-        let p = render::prepare(scene, hair, material, &cache, &q, cancel)?;
-        let mut last = None;
-        for (index, &(w, h, s)) in levels.iter().enumerate() {
-            let ql = render::Quality {
-                k: if s <= 1 { 8 } else { q.k },
-                ..q
+        self.cached
+            .as_ref()
+            .is_some_and(|c| c.matches(scene, hair, &q))
+    }
+
+    /// Forgets the kept shadow maps (they are rebuilt by the next render).
+    pub fn clear(&mut self) {
+        self.cached = None;
+    }
+
+    /// Renders a progressive preview like [`render_preview`], building the hair preparation
+    /// and shadow maps only when the strands, lights or shadow quality changed since the last
+    /// call. A cancelled render keeps nothing half built.
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        hair: &StrandSet,
+        material: &CompiledMaterial,
+        settings: &RenderSettings,
+        cancel: &AtomicBool,
+        on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
+    ) -> Result<Aovs, RenderError> {
+        check_inputs(scene, hair, settings)?;
+        let levels = preview_levels(settings);
+        let q = render::Quality::for_settings(settings);
+        with_threads(settings.threads, || {
+            if !self
+                .cached
+                .as_ref()
+                .is_some_and(|c| c.matches(scene, hair, &q))
+            {
+                self.cached = None;
+                let shadows = render::Shadows::build(scene, hair, &q, cancel)?;
+                self.cached = Some(CachedShadows {
+                    points: hair.points.clone(),
+                    radii: hair.radii.clone(),
+                    offsets: hair.offsets.clone(),
+                    lights: scene.lights.clone(),
+                    head: scene.head,
+                    dom_res: q.dom_res,
+                    dom_layers: q.dom_layers,
+                    shadows,
+                });
+            }
+            let Some(cached) = &self.cached else {
+                return Err(RenderError::Cancelled);
             };
-            let img =
-                render::render_view(&p, w, h, s, &ql, settings.seed, &|_| {}, (0.0, 1.0), cancel)?;
-            on_image(
-                &img,
-                PreviewStep {
-                    index,
-                    count: levels.len(),
-                    last: index + 1 == levels.len(),
-                },
-            );
-            last = Some(img);
-        }
-        last.ok_or(RenderError::Cancelled)
-    })
+            let p = render::Prepared::new(scene, hair, material, table_cache(), &cached.shadows);
+            let mut last = None;
+            for (index, &(w, h, s)) in levels.iter().enumerate() {
+                let ql = render::Quality {
+                    k: if s <= 1 { 8 } else { q.k },
+                    ..q
+                };
+                let img = render::render_view(
+                    &p,
+                    w,
+                    h,
+                    s,
+                    &ql,
+                    settings.seed,
+                    &|_| {},
+                    (0.0, 1.0),
+                    cancel,
+                )?;
+                on_image(
+                    &img,
+                    PreviewStep {
+                        index,
+                        count: levels.len(),
+                        last: index + 1 == levels.len(),
+                    },
+                );
+                last = Some(img);
+            }
+            last.ok_or(RenderError::Cancelled)
+        })
+    }
 }

@@ -13,7 +13,7 @@ use crate::ext::{
     CompiledMaterial, Ellipsoid, Material, MaterialScratch, ShadeSample, Shader, ShadingContext,
     StrandSet, TableCache,
 };
-use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair};
+use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair, HairPrep};
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
 use crate::{Aovs, RenderError, RenderSettings};
 
@@ -206,68 +206,81 @@ const EMPTY: Frag = Frag {
     h_half: 0.0,
 };
 
-/// Everything that does not depend on the image resolution: prepared hair, shadow maps.
+/// What depends only on the strands, the lights and the shadow map quality, not on the
+/// material or the camera: the prepared hair and one deep opacity map per light.
+pub(crate) struct Shadows {
+    pub hair: HairPrep,
+    pub doms: Vec<DeepOpacityMap>,
+}
+
+impl Shadows {
+    /// Prepares the hair and builds the light-space maps (the expensive
+    /// resolution-independent part).
+    pub fn build(
+        scene: &Scene,
+        set: &StrandSet,
+        q: &Quality,
+        cancel: &AtomicBool,
+    ) -> Result<Shadows, RenderError> {
+        let mut ph = crate::timing::Phases::start();
+        let prep = HairPrep::new(set);
+        ph.mark("hair prep");
+        let hair = Hair { set, prep: &prep };
+        let (lo, hi) = if set.points.is_empty() {
+            match &scene.head {
+                Some(h) => (h.center - h.radii, h.center + h.radii),
+                None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
+            }
+        } else {
+            sane_bounds(set.bounds())
+        };
+        let center = 0.5 * (lo + hi);
+        let radius = (0.5 * (hi - lo).length()).max(1e-3);
+        let mut doms = Vec::with_capacity(scene.lights.len());
+        for l in &scene.lights {
+            if cancel.load(Ordering::Relaxed) {
+                return Err(RenderError::Cancelled);
+            }
+            doms.push(
+                DeepOpacityMap::build(l, &hair, center, radius, q.dom_res, q.dom_layers, cancel)
+                    .ok_or(RenderError::Cancelled)?,
+            );
+            ph.mark("shadow map");
+        }
+        Ok(Shadows { hair: prep, doms })
+    }
+}
+
+/// Everything a view of the scene needs besides its resolution: hair, shadow maps, shading.
 pub(crate) struct Prepared<'a> {
     pub hair: Hair<'a>,
-    pub doms: Vec<DeepOpacityMap>,
+    pub doms: &'a [DeepOpacityMap],
     pub shading: Shading<'a>,
     pub scene: &'a Scene,
 }
 
-/// Builds the light-space maps (the expensive resolution-independent part).
-pub(crate) fn prepare<'a>(
-    scene: &'a Scene,
-    set: &'a StrandSet,
-    material: &'a CompiledMaterial,
-    cache: &'a TableCache,
-    q: &Quality,
-    cancel: &AtomicBool,
-) -> Result<Prepared<'a>, RenderError> {
-    let timing = std::env::var_os("TRESS_RENDER_TIMING").is_some();
-    let t0 = std::time::Instant::now();
-    let hair = Hair::new(set);
-    if timing {
-        eprintln!("hair prep: {:?}", t0.elapsed());
-    }
-    let (lo, hi) = if set.points.is_empty() {
-        match &scene.head {
-            Some(h) => (h.center - h.radii, h.center + h.radii),
-            None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
-        }
-    } else {
-        sane_bounds(set.bounds())
-    };
-    let center = 0.5 * (lo + hi);
-    let radius = (0.5 * (hi - lo).length()).max(1e-3);
-    let mut doms = Vec::with_capacity(scene.lights.len());
-    for l in &scene.lights {
-        if cancel.load(Ordering::Relaxed) {
-            return Err(RenderError::Cancelled);
-        }
-        let t0 = std::time::Instant::now();
-        doms.push(DeepOpacityMap::build(
-            l,
-            &hair,
-            center,
-            radius,
-            q.dom_res,
-            q.dom_layers,
-        ));
-        if timing {
-            eprintln!("shadow map {}: {:?}", q.dom_res, t0.elapsed());
+impl<'a> Prepared<'a> {
+    /// Joins the shadows built for `set` in `scene` with the material's shading.
+    pub fn new(
+        scene: &'a Scene,
+        set: &'a StrandSet,
+        material: &'a CompiledMaterial,
+        cache: &'a TableCache,
+        shadows: &'a Shadows,
+    ) -> Prepared<'a> {
+        let mut ph = crate::timing::Phases::start();
+        let shading = Shading::new(material, cache);
+        ph.mark("shader prep");
+        Prepared {
+            hair: Hair {
+                set,
+                prep: &shadows.hair,
+            },
+            doms: &shadows.doms,
+            shading,
+            scene,
         }
     }
-    let t0 = std::time::Instant::now();
-    let shading = Shading::new(material, cache);
-    if timing {
-        eprintln!("shader prep: {:?}", t0.elapsed());
-    }
-    Ok(Prepared {
-        hair,
-        doms,
-        shading,
-        scene,
-    })
 }
 
 struct View {
@@ -354,7 +367,11 @@ pub(crate) fn render_view(
     let view = View::new(p.scene, width, height);
     let near = 1e-3 * (p.scene.camera.target - p.scene.camera.eye).length();
     let hair = &p.hair;
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
     let nseg = hair.segment_count();
+    let mut ph = crate::timing::Phases::start();
 
     // Project every segment (order preserving, so binning below is deterministic).
     let segs: Vec<Option<ScreenSeg>> = (0..nseg)
@@ -378,17 +395,23 @@ pub(crate) fn render_view(
         })
         .collect();
 
+    ph.mark("project");
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
     // Tile edge in pixels: smaller tiles duplicate more segments across bins.
     let tile: usize = 32;
     let tiles_x = w.div_ceil(tile);
     let tiles_y = h.div_ceil(tile);
     let ntiles = tiles_x * tiles_y;
-    // Bin segments to tiles: per chunk lists, then concatenated in chunk order.
+    // Bin segments to tiles: each chunk of segments sorts its (tile, segment) pairs by tile
+    // on its own, and a tile reads its segments chunk by chunk, so the order within a tile is
+    // the segment order (deterministic) and no serial pass over all entries is needed.
     let chunk = 16384;
-    let lists: Vec<Vec<(u32, u32)>> = (0..nseg.div_ceil(chunk))
+    let bins: Vec<ChunkBins> = (0..nseg.div_ceil(chunk))
         .into_par_iter()
         .map(|c| {
-            let mut out = Vec::new();
+            let mut pairs: Vec<(u32, u32)> = Vec::new();
             let end = ((c + 1) * chunk).min(nseg);
             for (s, g) in segs.iter().enumerate().take(end).skip(c * chunk) {
                 let Some(g) = g else { continue };
@@ -404,47 +427,31 @@ pub(crate) fn render_view(
                 let ty1 = ((hi.y.min(h as f32 - 1.0)) as usize) / tile;
                 for ty in ty0..=ty1 {
                     for tx in tx0..=tx1 {
-                        out.push(((ty * tiles_x + tx) as u32, s as u32));
+                        pairs.push(((ty * tiles_x + tx) as u32, s as u32));
                     }
                 }
             }
-            out
+            ChunkBins::sort(&pairs, &segs, ntiles)
         })
         .collect();
-    let mut counts = vec![0u32; ntiles + 1];
-    for l in &lists {
-        for &(t, _) in l {
-            counts[t as usize + 1] += 1;
-        }
+    ph.mark("bin");
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
     }
-    for i in 0..ntiles {
-        counts[i + 1] += counts[i];
-    }
-    let mut fill = counts.clone();
-    // The bins hold copies of the screen segments so a tile reads them sequentially (an
-    // index into `segs` would cost a cache miss per segment).
-    let none = (0u32, ScreenSeg::default());
-    let mut binned = vec![none; counts[ntiles] as usize];
-    for l in &lists {
-        for &(t, s) in l {
-            let g = segs[s as usize].expect("binned segments project");
-            binned[fill[t as usize] as usize] = (s, g);
-            fill[t as usize] += 1;
-        }
-    }
-    drop(lists);
+    // Largest tiles first (their cost is about their entry count), so the last tile to
+    // finish is a small one; the order does not change any tile's result.
+    let tile_entries: Vec<usize> = (0..ntiles)
+        .map(|t| bins.iter().map(|b| b.of(t).len()).sum())
+        .collect();
+    let mut order: Vec<usize> = (0..ntiles).collect();
+    order.sort_by_key(|&t| std::cmp::Reverse(tile_entries[t]));
 
-    let timing = std::env::var_os("TRESS_RENDER_TIMING").is_some();
-    let t0 = std::time::Instant::now();
-    if timing {
-        eprintln!("project+bin: {} entries", binned.len());
-    }
     let pattern = sample_pattern(samples);
     let done = AtomicUsize::new(0);
-    let tiles: Vec<Option<TileOut>> = (0..ntiles)
-        .into_par_iter()
+    let rendered: Vec<Option<TileOut>> = order
+        .par_iter()
         .with_max_len(1)
-        .map(|t| {
+        .map(|&t| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
@@ -453,8 +460,7 @@ pub(crate) fn render_view(
             let y0 = ty * tile;
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
-            let bin = &binned[counts[t] as usize..counts[t + 1] as usize];
-            let out = render_tile(p, &view, bin, (x0, y0, tw, th), &pattern, q);
+            let out = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q, cancel)?;
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
@@ -465,22 +471,60 @@ pub(crate) fn render_view(
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    if timing {
-        eprintln!("tiles: {:?}", t0.elapsed());
+    let rendered: Vec<TileOut> = rendered
+        .into_iter()
+        .collect::<Option<_>>()
+        .ok_or(RenderError::Cancelled)?;
+    // Where each tile's output sits in `rendered`.
+    let mut slot = vec![0usize; ntiles];
+    for (i, &t) in order.iter().enumerate() {
+        slot[t] = i;
+    }
+    ph.mark("tiles");
+    let aovs = Aovs::assemble(width, height, p.scene.background, |x, y| {
+        let t = (y / tile) * tiles_x + x / tile;
+        let tw = tile.min(w - (t % tiles_x) * tile);
+        &rendered[slot[t]].pixels[(y % tile) * tw + x % tile]
+    });
+    ph.mark("assemble");
+    Ok(aovs)
+}
+
+/// One chunk's binned segments, sorted by tile (a copy of each screen segment, so a tile
+/// reads its segments sequentially: an index into the projected list would cost a cache
+/// miss per segment).
+struct ChunkBins {
+    /// Where each tile's entries start, plus the end.
+    starts: Vec<u32>,
+    entries: Vec<(u32, ScreenSeg)>,
+}
+
+impl ChunkBins {
+    /// A counting sort of `(tile, segment)` pairs by tile, keeping the segment order.
+    fn sort(pairs: &[(u32, u32)], segs: &[Option<ScreenSeg>], ntiles: usize) -> ChunkBins {
+        let mut starts = vec![0u32; ntiles + 1];
+        for &(t, _) in pairs {
+            starts[t as usize + 1] += 1;
+        }
+        for i in 0..ntiles {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![(0u32, ScreenSeg::default()); pairs.len()];
+        for &(t, s) in pairs {
+            if let Some(g) = segs[s as usize] {
+                entries[fill[t as usize] as usize] = (s, g);
+                fill[t as usize] += 1;
+            }
+        }
+        ChunkBins { starts, entries }
     }
 
-    let mut aovs = Aovs::new(width, height, p.scene.background);
-    for (t, out) in tiles.into_iter().enumerate() {
-        let out = out.ok_or(RenderError::Cancelled)?;
-        let (tx, ty) = (t % tiles_x, t / tiles_x);
-        let (x0, y0) = (tx * tile, ty * tile);
-        let tw = tile.min(w - x0);
-        for (i, px) in out.pixels.iter().enumerate() {
-            let (x, y) = (x0 + i % tw, y0 + i / tw);
-            aovs.set(y * w + x, px);
-        }
+    /// The entries of tile `t`.
+    #[inline]
+    fn of(&self, t: usize) -> &[(u32, ScreenSeg)] {
+        &self.entries[self.starts[t] as usize..self.starts[t + 1] as usize]
     }
-    Ok(aovs)
 }
 
 /// One pixel's composited values.
@@ -509,11 +553,13 @@ struct HeadHit {
 fn render_tile(
     p: &Prepared,
     view: &View,
-    bin: &[(u32, ScreenSeg)],
+    bins: &[ChunkBins],
+    tile: usize,
     (x0, y0, tw, th): (usize, usize, usize, usize),
     pattern: &[Vec2],
     q: &Quality,
-) -> TileOut {
+    cancel: &AtomicBool,
+) -> Option<TileOut> {
     let k = q.k;
     let npx = tw * th;
     let mut frags = vec![EMPTY; npx * k];
@@ -573,7 +619,7 @@ fn render_tile(
     }
 
     let (fx0, fy0) = (x0 as f32, y0 as f32);
-    for &(s, ref g) in bin {
+    for &(s, ref g) in bins.iter().flat_map(|b| b.of(tile)) {
         let d = g.b - g.a;
         let l2 = d.length_squared();
         if l2 < 1e-12 {
@@ -668,7 +714,12 @@ fn render_tile(
         }
     }
 
-    shade_tile(p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k)
+    if cancel.load(Ordering::Relaxed) {
+        return None;
+    }
+    shade_tile(
+        p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k, cancel,
+    )
 }
 
 /// Shades a rasterized tile front to back.
@@ -683,7 +734,8 @@ fn shade_tile(
     rem_rep: &[Frag],
     heads: &[Option<HeadHit>],
     k: usize,
-) -> TileOut {
+    cancel: &AtomicBool,
+) -> Option<TileOut> {
     let npx = count.len();
     let mut pixels = vec![PixelOut::default(); npx];
     let mut lights = vec![
@@ -696,6 +748,10 @@ fn shade_tile(
     ];
     let mut scratch = p.shading.scratch();
     for i in 0..npx {
+        // A tile's shading takes milliseconds: a stale preview should not wait for it.
+        if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
+            return None;
+        }
         let n = count[i] as usize;
         if n == 0 {
             continue;
@@ -728,7 +784,7 @@ fn shade_tile(
                 out.head += shade_head(p, e, hh.pos) * wgt;
             } else {
                 let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
-                for (li, (l, dom)) in p.scene.lights.iter().zip(&p.doms).enumerate() {
+                for (li, (l, dom)) in p.scene.lights.iter().zip(p.doms).enumerate() {
                     let inc = l.incident(pos);
                     let vis = match &p.scene.head {
                         Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
@@ -762,14 +818,14 @@ fn shade_tile(
         out.alpha = (1.0 - trans).clamp(0.0, 1.0);
         pixels[i] = out;
     }
-    TileOut { pixels }
+    Some(TileOut { pixels })
 }
 
 /// Lambertian radiance of the head at `pos`, shadowed by the hair in front of each light.
 fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
     let n = ellipsoid_normal(e, pos);
     let mut out = Rgb::ZERO;
-    for (l, dom) in p.scene.lights.iter().zip(&p.doms) {
+    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
         let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
         let c = n.dot(inc.wi);
         if c <= 0.0 {
@@ -813,7 +869,7 @@ fn insert(slots: &mut [Frag], count: &mut u8, rem_trans: &mut f32, rem_rep: &mut
     *count = (n_keep + 1) as u8;
 }
 
-/// Renders with the given preparation at full settings.
+/// Renders at full settings.
 pub(crate) fn render_full(
     scene: &Scene,
     set: &StrandSet,
@@ -823,15 +879,11 @@ pub(crate) fn render_full(
     cancel: &AtomicBool,
 ) -> Result<Aovs, RenderError> {
     let q = Quality::for_settings(settings);
-    let cache = TableCache::new();
     progress(0.0);
-    let t0 = std::time::Instant::now();
-    let p = prepare(scene, set, material, &cache, &q, cancel)?;
-    if std::env::var_os("TRESS_RENDER_TIMING").is_some() {
-        eprintln!("prepare (shadow maps): {:?}", t0.elapsed());
-    }
+    let shadows = Shadows::build(scene, set, &q, cancel)?;
+    let p = Prepared::new(scene, set, material, crate::table_cache(), &shadows);
     progress(0.15);
-    let a = render_view(
+    render_view(
         &p,
         settings.width,
         settings.height,
@@ -841,6 +893,5 @@ pub(crate) fn render_full(
         progress,
         (0.15, 1.0),
         cancel,
-    )?;
-    Ok(a)
+    )
 }
