@@ -56,6 +56,14 @@ fn main() {
                     .sigma_b
                     .x
             }
+            "dual3fs" => {
+                let fs = dual.forward_from_hair_count(0.3, 3.0);
+                dual.eval(wo, wi, i as u32, black_box(&fs)).total().x
+            }
+            "dual05fs" => {
+                let fs = dual.forward_from_hair_count(0.3, 0.5);
+                dual.eval(wo, wi, i as u32, black_box(&fs)).total().x
+            }
             "dual3" => dual.eval_hair_count(wo, wi, i as u32, 3.0).total().x,
             "dual05" => dual.eval_hair_count(wo, wi, i as u32, 0.5).total().x,
             _ => afc.eval(wo, wi, i as u32).total().x,

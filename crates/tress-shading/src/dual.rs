@@ -453,6 +453,39 @@ pub struct DualTerms {
     pub sigma_b: Rgb,
 }
 
+/// [`DualTerms`] as the evaluation carries them: channels in SIMD registers, converted to
+/// the public form only when asked for.
+#[derive(Clone, Copy, Debug)]
+struct Terms {
+    scale: f32,
+    a_f: Vec3A,
+    a_b: Vec3A,
+    alpha_f: Vec3A,
+    alpha_b: Vec3A,
+    beta_f2: Vec3A,
+    beta_b2: Vec3A,
+    big_a_b: Vec3A,
+    delta_b: Vec3A,
+    sigma_b: Vec3A,
+}
+
+impl From<Terms> for DualTerms {
+    fn from(t: Terms) -> Self {
+        DualTerms {
+            scale: t.scale,
+            a_f: t.a_f.into(),
+            a_b: t.a_b.into(),
+            alpha_f: t.alpha_f.into(),
+            alpha_b: t.alpha_b.into(),
+            beta_f2: t.beta_f2.into(),
+            beta_b2: t.beta_b2.into(),
+            big_a_b: t.big_a_b.into(),
+            delta_b: t.delta_b.into(),
+            sigma_b: t.sigma_b.into(),
+        }
+    }
+}
+
 /// Largest attenuation fed to the A_b / Δ_b / σ_b formulas, which diverge as ā_f → 1.
 const A_MAX: f32 = 0.9999;
 
@@ -572,7 +605,7 @@ pub struct DualAfc {
     /// `[back, forward, back·α, forward·α, back·β², forward·β²]`.
     coef: [[Vec3A; 3]; 6],
     /// `Σ w_X N_X^G` per longitudinal shape, for the forward-scattering term.
-    scatter_w: [Rgb; 3],
+    scatter_w: [Vec3A; 3],
     adjust: Adjust,
     d_f: f32,
     d_b: f32,
@@ -637,7 +670,8 @@ impl DualAfc {
                 m.w_r * n_g[0],
                 m.w_tt * n_g[1],
                 m.w_trt * n_g[0] + m.w_glint * n_g[2],
-            ],
+            ]
+            .map(Vec3A::from),
             tables,
             adjust: Adjust::of(multiple),
             d_f: multiple.d_f,
@@ -659,7 +693,7 @@ impl DualAfc {
     /// ā_f, ā_b, their mean shifts and variances and the normalization scale at θ_i, without
     /// the A_b / Δ_b / σ_b formulas.
     #[inline]
-    fn attenuations(&self, theta_i: f32) -> DualTerms {
+    fn attenuations(&self, theta_i: f32) -> Terms {
         let [l0, l1, l2] = self.tables.longitudinal_at(theta_i);
         let m = |c: &[Vec3A; 3]| c[0] * l0 + c[1] * l1 + c[2] * l2;
         let [b, f, bs, fs, bv, fv] = &self.coef;
@@ -669,7 +703,7 @@ impl DualAfc {
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
     #[inline]
     pub fn terms(&self, theta_i: f32) -> DualTerms {
-        with_back_terms(self.attenuations(theta_i), self.d_b)
+        with_back_terms(self.attenuations(theta_i), self.d_b).into()
     }
 
     /// Global terms from `n` whole or fractional hairs in front (production approximation):
@@ -723,7 +757,7 @@ impl DualAfc {
         strand: u32,
         fs: &ForwardScatter,
         adjust: Option<&Adjust>,
-        att: Option<DualTerms>,
+        att: Option<Terms>,
     ) -> DualSample {
         let a = *a;
         let g = Globals::of(fs);
@@ -759,7 +793,7 @@ fn combine_lobes(
     shift: &[f32],
     var: &[f32],
     mode: Normalization,
-) -> DualTerms {
+) -> Terms {
     let (mut eb, mut ef) = (Vec3A::ZERO, Vec3A::ZERO);
     let (mut sb, mut sf) = (Vec3A::ZERO, Vec3A::ZERO);
     let (mut vb, mut vf) = (Vec3A::ZERO, Vec3A::ZERO);
@@ -778,7 +812,7 @@ fn combine_lobes(
 /// ā_f, ā_b (normalized), mean shifts and variances from the summed integrals
 /// `[back, forward, back·α, forward·α, back·β², forward·β²]`.
 #[inline]
-fn from_moments(m: [Vec3A; 6], mode: Normalization) -> DualTerms {
+fn from_moments(m: [Vec3A; 6], mode: Normalization) -> Terms {
     let [eb, ef, sb, sf, vb, vf] = m;
     let scale = normalization_scale((eb + ef).into(), mode);
     // A channel without energy has no mean: 0 (its lobes are 0 anyway).
@@ -791,92 +825,77 @@ fn from_moments(m: [Vec3A; 6], mode: Normalization) -> DualTerms {
         )
     };
     let (inv_f, inv_b) = (inv(ef), inv(eb));
-    DualTerms {
+    Terms {
         scale,
-        a_f: (ef * scale).into(),
-        a_b: (eb * scale).into(),
-        alpha_f: (sf * inv_f).into(),
-        alpha_b: (sb * inv_b).into(),
-        beta_f2: (vf * inv_f).into(),
-        beta_b2: (vb * inv_b).into(),
-        big_a_b: Vec3::ZERO,
-        delta_b: Vec3::ZERO,
-        sigma_b: Vec3::ZERO,
+        a_f: ef * scale,
+        a_b: eb * scale,
+        alpha_f: sf * inv_f,
+        alpha_b: sb * inv_b,
+        beta_f2: vf * inv_f,
+        beta_b2: vb * inv_b,
+        big_a_b: Vec3A::ZERO,
+        delta_b: Vec3A::ZERO,
+        sigma_b: Vec3A::ZERO,
     }
 }
 
 /// `t` with A_b, Δ_b, σ_b filled in per channel.
 #[inline]
-fn with_back_terms(mut t: DualTerms, d_b: f32) -> DualTerms {
-    let v = Vec3A::from;
+fn with_back_terms(mut t: Terms, d_b: f32) -> Terms {
     let (a, d, s) = back_scatter_terms_rgb(
-        v(t.a_f),
-        v(t.a_b),
-        v(t.alpha_f),
-        v(t.alpha_b),
-        v(t.beta_f2),
-        v(t.beta_b2),
-        d_b,
+        t.a_f, t.a_b, t.alpha_f, t.alpha_b, t.beta_f2, t.beta_b2, d_b,
     );
-    t.big_a_b = a.into();
-    t.delta_b = d.into();
-    t.sigma_b = s.into();
+    t.big_a_b = a;
+    t.delta_b = d;
+    t.sigma_b = s;
     t
 }
 
-/// `v^n` per channel; whole hair counts (the common case) multiply instead of calling powf.
-#[inline]
-fn power(v: Rgb, n: f32) -> Rgb {
-    if n.fract() == 0.0 && n <= 64.0 {
-        let k = n as i32;
-        Vec3::new(v.x.powi(k), v.y.powi(k), v.z.powi(k))
-    } else {
-        Vec3::new(v.x.powf(n), v.y.powf(n), v.z.powf(n))
-    }
-}
+/// Below e^−69 ≈ 1e-30 the light through the hairs in front is 0: smaller values only turn
+/// the products of the global term into subnormal floats, which are slow.
+const LN_MIN_THROUGH: f32 = -69.0;
 
 #[inline]
-fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> DualTerms) -> ForwardScatter {
+fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> Terms) -> ForwardScatter {
     // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
     if n.is_nan() || n <= 0.0 {
         return ForwardScatter::none();
     }
     let n = n.min(1e6);
     let t = terms();
-    let af = t.a_f.max(Vec3::ZERO);
-    let sigma_f2 = t.beta_f2.max(Vec3::ZERO) * n;
+    let af = t.a_f.max(Vec3A::ZERO);
+    let sigma_f2 = (t.beta_f2.max(Vec3A::ZERO) * n).into();
     if n < 1.0 {
         ForwardScatter {
-            t_f: Vec3::splat(1.0 - n) + af * (d_f * n),
+            t_f: (Vec3A::splat(1.0 - n) + af * (d_f * n)).into(),
             sigma_f2,
             delta: 1.0 - n,
         }
     } else {
-        // Below 1e-30 the light through the hairs is 0: smaller values only turn the products
-        // of the global term into subnormal floats, which are slow.
-        let t_f = power(af, n) * d_f;
+        // d_f ā_f^n in one vector power (whole and fractional counts alike, so T_f is smooth
+        // in n).
         ForwardScatter {
-            t_f: Vec3::select(t_f.cmplt(Vec3::splat(1e-30)), Vec3::ZERO, t_f),
+            t_f: (crate::lanes::pow3(af, n, LN_MIN_THROUGH) * d_f).into(),
             sigma_f2,
             delta: 0.0,
         }
     }
 }
 
-fn accumulate(thetas: &[f32], d_f: f32, terms: impl Fn(f32) -> DualTerms) -> ForwardScatter {
+fn accumulate(thetas: &[f32], d_f: f32, terms: impl Fn(f32) -> Terms) -> ForwardScatter {
     if thetas.is_empty() {
         return ForwardScatter::none();
     }
-    let mut t_f = Vec3::splat(d_f);
-    let mut sigma_f2 = Vec3::ZERO;
+    let mut t_f = Vec3A::splat(d_f);
+    let mut sigma_f2 = Vec3A::ZERO;
     for &th in thetas {
         let t = terms(th);
-        t_f *= t.a_f.max(Vec3::ZERO);
-        sigma_f2 += t.beta_f2.max(Vec3::ZERO);
+        t_f *= t.a_f.max(Vec3A::ZERO);
+        sigma_f2 += t.beta_f2.max(Vec3A::ZERO);
     }
     ForwardScatter {
-        t_f,
-        sigma_f2,
+        t_f: t_f.into(),
+        sigma_f2: sigma_f2.into(),
         delta: 0.0,
     }
 }
@@ -885,24 +904,25 @@ fn accumulate(thetas: &[f32], d_f: f32, terms: impl Fn(f32) -> DualTerms) -> For
 struct Globals {
     delta: f32,
     /// T_f − δ (≥ 0).
-    through: Rgb,
-    sigma_f2: Rgb,
+    through: Vec3A,
+    sigma_f2: Vec3A,
     has_direct: bool,
     has_scatter: bool,
 }
 
 impl Globals {
+    #[inline]
     fn of(fs: &ForwardScatter) -> Self {
         let delta = if fs.delta.is_nan() {
             0.0
         } else {
             fs.delta.clamp(0.0, 1.0)
         };
-        let through = (fs.t_f - Vec3::splat(delta)).max(Vec3::ZERO);
+        let through = (Vec3A::from(fs.t_f) - Vec3A::splat(delta)).max(Vec3A::ZERO);
         Globals {
             delta,
             through,
-            sigma_f2: fs.sigma_f2.max(Vec3::ZERO),
+            sigma_f2: Vec3A::from(fs.sigma_f2).max(Vec3A::ZERO),
             has_direct: delta > 0.0,
             has_scatter: through.max_element() > 0.0,
         }
@@ -913,7 +933,7 @@ impl Globals {
 /// (before normalization), longitudinal shift (radians) and variance (radians²).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct ScatterLobe {
-    weight: Rgb,
+    weight: Vec3A,
     shift: f32,
     var: f32,
 }
@@ -924,7 +944,7 @@ struct ScatterLobe {
 #[inline]
 fn assemble(
     a: &PairAngles,
-    t: &DualTerms,
+    t: &Terms,
     g: &Globals,
     adjust: Option<&Adjust>,
     d_f: f32,
@@ -1289,14 +1309,14 @@ impl PhysicalDual {
         &self.tables
     }
 
-    fn attenuations(&self, theta_i: f32) -> DualTerms {
+    fn attenuations(&self, theta_i: f32) -> Terms {
         let r = self.tables.row_at(theta_i);
         combine_lobes(&r.back, &r.forward, &r.shift, &r.var, self.normalization)
     }
 
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
     pub fn terms(&self, theta_i: f32) -> DualTerms {
-        with_back_terms(self.attenuations(theta_i), self.d_b)
+        with_back_terms(self.attenuations(theta_i), self.d_b).into()
     }
 
     /// As [`DualAfc::forward_from_hair_count`].
@@ -1328,10 +1348,10 @@ impl PhysicalDual {
             };
         }
         if g.has_direct || g.has_scatter {
-            let t = self.terms(a.theta_i);
+            let t = with_back_terms(self.attenuations(a.theta_i), self.d_b);
             let r = self.tables.row_at(a.theta_i);
             let lobes = [0, 1, 2, 3].map(|p| ScatterLobe {
-                weight: r.scatter[p],
+                weight: Vec3A::from(r.scatter[p]),
                 shift: r.shift[p],
                 var: r.var[p],
             });

@@ -79,30 +79,53 @@ pub(crate) fn gauss3(x: glam::Vec3A) -> glam::Vec3A {
 #[inline(always)]
 pub(crate) fn ln<const N: usize>(x: [f32; N]) -> [f32; N] {
     let mut out = [0.0f32; N];
-    for l in 0..N {
-        let bits = x[l].to_bits();
-        // x = m · 2^e with m in [0.5, 1).
-        let e0 = ((bits >> 23) as i32 - 126) as f32;
-        let m0 = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000);
-        let low = m0 < SQRT_HALF;
-        let e = if low { e0 - 1.0 } else { e0 };
-        let m = if low { m0 + m0 - 1.0 } else { m0 - 1.0 };
-        let z = m * m;
-        let mut y = 7.037_683_6e-2;
-        y = y * m - 1.151_461e-1;
-        y = y * m + 1.167_699_9e-1;
-        y = y * m - 1.242_014_1e-1;
-        y = y * m + 1.424_932_3e-1;
-        y = y * m - 1.666_805_8e-1;
-        y = y * m + 2.000_071_4e-1;
-        y = y * m - 2.499_999_4e-1;
-        y = y * m + 3.333_333e-1;
-        y *= m * z;
-        y += e * LN2_LO;
-        y -= 0.5 * z;
-        out[l] = m + y + e * LN2_HI;
+    let mut l = 0;
+    while l < N {
+        let mut chunk = [1.0f32; 4];
+        let n = (N - l).min(4);
+        chunk[..n].copy_from_slice(&x[l..l + n]);
+        let v = ln4(F4::from_array(chunk)).to_array();
+        out[l..l + n].copy_from_slice(&v[..n]);
+        l += 4;
     }
     out
+}
+
+/// ln x on four lanes (Cephes' `logf`, its polynomial by Estrin's scheme) for positive,
+/// normal, finite x.
+#[inline(always)]
+pub(crate) fn ln4(x: F4) -> F4 {
+    let c = F4::splat;
+    let (e0, m0) = x.frexp();
+    let low = m0.lt(c(SQRT_HALF));
+    let e = low.select(e0.sub(c(1.0)), e0);
+    let m = low.select(m0.add(m0), m0).sub(c(1.0));
+    let z = m.mul(m);
+    let z2 = z.mul(z);
+    let z4 = z2.mul(z2);
+    // y = m (c0 + c1 m + … + c8 m⁸) in pairs.
+    let p01 = c(-2.499_999_4e-1).mul_add(m, c(3.333_333e-1));
+    let p23 = c(-1.666_805_8e-1).mul_add(m, c(2.000_071_4e-1));
+    let p45 = c(-1.242_014_1e-1).mul_add(m, c(1.424_932_3e-1));
+    let p67 = c(-1.151_461e-1).mul_add(m, c(1.167_699_9e-1));
+    let lo = p23.mul_add(z, p01);
+    let hi = p67.mul_add(z, p45);
+    let p = c(7.037_683_6e-2).mul_add(z4, hi.mul_add(z2, lo));
+    let y = p.mul(m).mul(z);
+    let y = e.mul_add(c(LN2_LO), y);
+    let y = c(-0.5).mul_add(z, y);
+    e.mul_add(c(LN2_HI), m.add(y))
+}
+
+/// v^n per channel for n ≥ 0 as e^(n ln v): 0 where v ≤ 1e-30 or where n ln v ≤ `ln_floor`,
+/// so that the result never comes out subnormal (subnormal floats are slow).
+#[inline(always)]
+pub(crate) fn pow3(v: glam::Vec3A, n: f32, ln_floor: f32) -> glam::Vec3A {
+    let x = F4::from_vec3a(v);
+    let positive = x.gt(F4::splat(1e-30));
+    let arg = ln4(positive.select(x, F4::splat(1.0))).mul(F4::splat(n));
+    let keep = positive.and(arg.gt(F4::splat(ln_floor)));
+    keep.select(exp4(arg), F4::splat(0.0)).to_vec3a()
 }
 
 /// x rounded to the nearest integer per lane, for |x| < 2^22.

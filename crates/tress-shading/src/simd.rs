@@ -124,6 +124,19 @@ mod sse {
         pub(crate) fn sign_negative(self) -> M4 {
             M4(unsafe { _mm_castsi128_ps(_mm_srai_epi32(_mm_castps_si128(self.0), 31)) })
         }
+        /// x = m · 2^e with m in [0.5, 1) for positive normal lanes: (e, m).
+        #[inline(always)]
+        pub(crate) fn frexp(self) -> (F4, F4) {
+            unsafe {
+                let bits = _mm_castps_si128(self.0);
+                let e = _mm_sub_epi32(_mm_srli_epi32(bits, 23), _mm_set1_epi32(126));
+                let m = _mm_or_si128(
+                    _mm_and_si128(bits, _mm_set1_epi32(0x007f_ffff)),
+                    _mm_set1_epi32(0x3f00_0000),
+                );
+                (F4(_mm_cvtepi32_ps(e)), F4(_mm_castsi128_ps(m)))
+            }
+        }
         /// The lanes' bits as integers minus those of `o` (wrapping).
         #[inline(always)]
         pub(crate) fn bits_sub(self, o: F4) -> I4 {
@@ -266,6 +279,13 @@ mod portable {
         pub(crate) fn sign_negative(self) -> M4 {
             M4(self.0.map(f32::is_sign_negative))
         }
+        pub(crate) fn frexp(self) -> (F4, F4) {
+            let e = self.0.map(|x| ((x.to_bits() >> 23) as i32 - 126) as f32);
+            let m = self
+                .0
+                .map(|x| f32::from_bits((x.to_bits() & 0x007f_ffff) | 0x3f00_0000));
+            (F4(e), F4(m))
+        }
         pub(crate) fn bits_sub(self, o: F4) -> I4 {
             I4([0, 1, 2, 3]
                 .map(|l| (self.0[l].to_bits() as i32).wrapping_sub(o.0[l].to_bits() as i32)))
@@ -369,6 +389,10 @@ mod tests {
                     "mul_add",
                 );
                 same(sx.sqrt().to_array(), px.sqrt().to_array(), "sqrt");
+                let (se, sm) = sx.frexp();
+                let (pe, pm) = px.frexp();
+                same(se.to_array(), pe.to_array(), "frexp exponent");
+                same(sm.to_array(), pm.to_array(), "frexp mantissa");
                 same(sx.max_or(sy).to_array(), px.max_or(py).to_array(), "max_or");
                 same(sx.min_or(sy).to_array(), px.min_or(py).to_array(), "min_or");
                 same(sx.abs().to_array(), px.abs().to_array(), "abs");

@@ -3,6 +3,7 @@
 
 use glam::Vec3;
 use std::f32::consts::PI;
+use std::hint::black_box;
 use tress_shading::physical::{
     sigma_a_from_concentration, sigma_a_from_reflectance, PhysicalHair, PhysicalParams,
 };
@@ -588,7 +589,10 @@ fn parameter_file_forms() {
         r#"{"melanin": {"eumelanin": 1.3}, "eta": 1.6, "beta_m": 0.2, "beta_n": 0.4, "alpha": 3}"#,
     )
     .unwrap();
-    assert_eq!(p.sigma_a, sigma_a_from_concentration(1.3, 0.0));
+    assert_eq!(
+        p.sigma_a,
+        sigma_a_from_concentration(black_box(1.3), black_box(0.0))
+    );
     assert_eq!(
         (p.eta, p.beta_m, p.beta_n, p.alpha_deg),
         (1.6, 0.2, 0.4, 3.0)
@@ -597,9 +601,11 @@ fn parameter_file_forms() {
     // color → σ_a uses the file's β_n, wherever it appears.
     let p: PhysicalParams =
         serde_json::from_str(r#"{"color": [0.3, 0.2, 0.1], "beta_n": 0.6}"#).unwrap();
+    // black_box: with constant arguments the optimizer may fold the libm calls at compile
+    // time, rounding differently from the same calls at run time.
     assert_eq!(
         p.sigma_a,
-        sigma_a_from_reflectance(Vec3::new(0.3, 0.2, 0.1), 0.6)
+        sigma_a_from_reflectance(black_box(Vec3::new(0.3, 0.2, 0.1)), black_box(0.6))
     );
 
     // Round trip through the serialized form.
