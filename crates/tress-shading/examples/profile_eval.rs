@@ -56,6 +56,8 @@ fn main() {
                     .sigma_b
                     .x
             }
+            "fwd3" => dual.forward_from_hair_count(wo.x, 3.0).t_f.x,
+            "fwd05" => dual.forward_from_hair_count(wo.x, 0.5).t_f.x,
             "dual3fs" => {
                 let fs = dual.forward_from_hair_count(0.3, 3.0);
                 dual.eval(wo, wi, i as u32, black_box(&fs)).total().x

@@ -269,22 +269,28 @@ pub fn table_theta(k: usize) -> f64 {
 /// the first entry rather than garbage).
 #[inline]
 fn table_lookup(theta: f32) -> (usize, f32) {
-    const H_END: f32 = (FRAC_PI_2 - MAIN_HALF) / END_INTERVALS as f32;
-    const H_MAIN: f32 = 2.0 * MAIN_HALF / MAIN_INTERVALS as f32;
+    // Reciprocal spacings: a multiplication where a division would sit on the critical path.
+    const INV_H_END: f32 = END_INTERVALS as f32 / (FRAC_PI_2 - MAIN_HALF);
+    const INV_H_MAIN: f32 = MAIN_INTERVALS as f32 / (2.0 * MAIN_HALF);
     let (x, base, n) = if theta < -MAIN_HALF {
-        ((theta + FRAC_PI_2) / H_END, 0, END_INTERVALS)
+        ((theta + FRAC_PI_2) * INV_H_END, 0, END_INTERVALS)
     } else if theta <= MAIN_HALF {
-        ((theta + MAIN_HALF) / H_MAIN, END_INTERVALS, MAIN_INTERVALS)
+        (
+            (theta + MAIN_HALF) * INV_H_MAIN,
+            END_INTERVALS,
+            MAIN_INTERVALS,
+        )
     } else {
         (
-            (theta - MAIN_HALF) / H_END,
+            (theta - MAIN_HALF) * INV_H_END,
             END_INTERVALS + MAIN_INTERVALS,
             END_INTERVALS,
         )
     };
     let x = x.clamp(0.0, n as f32);
-    let i = (x as usize).min(n - 1);
-    (base + i, x - i as f32)
+    // x is in [0, n]: the 32-bit conversion is exact and one instruction (usize is not).
+    let i = (x as i32 as usize).min(n - 1);
+    (base + i, x - i as i32 as f32)
 }
 
 /// The precomputed integrals of one lobe shape (no colors, no intensities).

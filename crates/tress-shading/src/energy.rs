@@ -30,7 +30,8 @@ pub enum Normalization {
 /// (black, or beyond-physical negative colors) is left as is in `unit` mode rather than divided
 /// by zero.
 pub fn normalization_scale(e: Rgb, mode: Normalization) -> f32 {
-    let m = e.x.max(e.y).max(e.z);
+    // NaN energy (only from NaN inputs) compares false below and takes the scale 1.
+    let m = e.max_element();
     match mode {
         Normalization::Bound => {
             if m > 1.0 {
