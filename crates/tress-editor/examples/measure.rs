@@ -1,11 +1,13 @@
 //! Measures the editor's two interactive budgets without a window:
 //! - the UI frame time (building the whole editor UI in a headless egui context) while the
 //!   preview renders in the background, worst and mean;
-//! - the latency from an edit to the first coarse preview image, and to the final one;
+//! - the latency from an edit to the first coarse preview image, to the first full-size one
+//!   and to the final one;
 //! - the same first-image latency for an edit made while the previous preview still refines
 //!   (the stale render has to stop first).
 //!
-//! `cargo run --release -p tress-editor --example measure [GRAPH.json]`
+//! `cargo run --release -p tress-editor --example measure [GRAPH.json]`; the environment variable
+//! `TRESS_MEASURE_LIGHTS` picks another light preset than the editor's default.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -33,12 +35,16 @@ fn main() {
 
     // 1. Edit → preview latency, straight on the worker (what the UI thread hands over).
     let mut w = PreviewWorker::start(|| {});
-    let settings = PreviewSettings::default();
+    let mut settings = PreviewSettings::default();
+    if let Ok(p) = std::env::var("TRESS_MEASURE_LIGHTS") {
+        settings.light_preset = p;
+    }
     let base = state.base_dir();
     let mut doc = state.doc.clone();
     w.request(&doc, base.clone(), &settings);
     wait_final(&mut w, Duration::from_secs(120)); // warm: groom and tables built once
     let mut first = Vec::new();
+    let mut full = Vec::new();
     let mut last = Vec::new();
     for k in 0..8 {
         let mut s = EditorState::from_document(doc.clone(), None);
@@ -50,19 +56,24 @@ fn main() {
         );
         doc = s.doc.clone();
         w.request(&doc, base.clone(), &settings);
-        let (f, l) = wait_final(&mut w, Duration::from_secs(60));
+        let (f, s, l) = wait_final(&mut w, Duration::from_secs(60));
         first.push(f);
+        full.push(s);
         last.push(l);
     }
     first.sort_by(f64::total_cmp);
+    full.sort_by(f64::total_cmp);
     last.sort_by(f64::total_cmp);
     println!(
-        "edit → first coarse image: median {:.1} ms, worst {:.1} ms; → final 256² image: median {:.1} ms, worst {:.1} ms ({} edits)",
+        "edit → first coarse image: median {:.1} ms, worst {:.1} ms; → first {s}² image: median {:.1} ms, worst {:.1} ms; → final {s}² image: median {:.1} ms, worst {:.1} ms ({} edits)",
         first[first.len() / 2],
         first[first.len() - 1],
+        full[full.len() / 2],
+        full[full.len() - 1],
         last[last.len() / 2],
         last[last.len() - 1],
-        first.len()
+        first.len(),
+        s = settings.size,
     );
 
     // 2. An edit while the previous preview is still refining: the stale render must stop
@@ -156,16 +167,25 @@ fn main() {
 }
 
 /// Waits for the final image of the newest request; returns (first image ms, final ms).
-fn wait_final(w: &mut PreviewWorker, timeout: Duration) -> (f64, f64) {
+fn wait_final(w: &mut PreviewWorker, timeout: Duration) -> (f64, f64, f64) {
     let t0 = Instant::now();
     let gen = w.generation();
     let mut first = None;
+    let mut full = None;
+    let size = PreviewSettings::default().size as usize;
     while t0.elapsed() < timeout {
         match w.poll() {
             Some(PreviewResult::Frame(f)) if f.generation == gen => {
                 first.get_or_insert(f.latency_ms);
+                if f.width >= size {
+                    full.get_or_insert(f.latency_ms);
+                }
                 if f.final_pass {
-                    return (first.unwrap_or(f.latency_ms), f.latency_ms);
+                    return (
+                        first.unwrap_or(f.latency_ms),
+                        full.unwrap_or(f.latency_ms),
+                        f.latency_ms,
+                    );
                 }
             }
             Some(PreviewResult::Error { message, .. }) => {

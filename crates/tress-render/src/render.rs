@@ -126,9 +126,9 @@ impl<'a> Shading<'a> {
                 continue;
             }
             let wi_l = Vec3::new(l.wi.dot(x), l.wi.dot(y), l.wi.dot(z));
-            let theta_i = wi_l.x.clamp(-1.0, 1.0).asin();
-            let fs = shader.forward_from_hair_count(theta_i, l.n);
             let s = if self.physical && h_half > 0.05 {
+                let theta_i = wi_l.x.clamp(-1.0, 1.0).asin();
+                let fs = shader.forward_from_hair_count(theta_i, l.n);
                 // Two-point quadrature over the covered interval [h − h_half, h + h_half]
                 // (deterministic: a random h per fragment made the physical model sparkle).
                 let a = shader.eval(
@@ -154,7 +154,8 @@ impl<'a> Shading<'a> {
                     forward: 0.5 * (a.forward + b.forward),
                 }
             } else {
-                shader.eval(wo_l, wi_l, ctx.strand, h, &fs)
+                // The global term and the evaluation share their angles and table lookup.
+                shader.eval_hair_count(wo_l, wi_l, ctx.strand, h, l.n)
             };
             let e = if multiple {
                 l.irradiance
