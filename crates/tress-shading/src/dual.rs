@@ -970,16 +970,16 @@ fn assemble(
     };
     let theta_h = Vec3A::splat(a.theta_h);
     // x = θ_h − Δ_b − α_Back per channel.
-    let x = theta_h - Vec3A::from(t.delta_b) - Vec3A::splat(back_shift);
+    let x = theta_h - t.delta_b - Vec3A::splat(back_shift);
     let half_x2 = -0.5 * x * x;
-    let sigma_b = Vec3A::from(t.sigma_b);
+    let sigma_b = t.sigma_b;
     let var_b = sigma_b * sigma_b;
     // A unit-area Gaussian g(x, v ⊕ β_Back) as its exponent and its 1/sqrt(2πv).
     let area = |extra: Vec3A| {
         let inv_v = Vec3A::ONE / widen3(var_b + extra, back_width).max(Vec3A::splat(MIN_VAR));
         (half_x2 * inv_v, (inv_v * (0.5 / PI)).sqrt())
     };
-    let big_a_b = Vec3A::from(t.big_a_b);
+    let big_a_b = t.big_a_b;
     let mut back = Vec3A::ZERO;
     let mut forward = Vec3A::ZERO;
     if g.has_direct {
@@ -989,11 +989,11 @@ fn assemble(
         back += back_w(big_a_b * gb * (2.0 / PI)) * (g.delta * d_b * k);
     }
     if g.has_scatter {
-        let sf2 = Vec3A::from(g.sigma_f2);
+        let sf2 = g.sigma_f2;
         let (e, n) = area(sf2);
         let gb = gauss3(e) * n;
         // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
-        let through = Vec3A::from(g.through);
+        let through = g.through;
         back += back_w(big_a_b * gb * 2.0) * through * (d_f * d_b * k);
         let mut sum = Vec3A::ZERO;
         for lobe in lobes {
@@ -1001,7 +1001,7 @@ fn assemble(
             let h = Vec3A::splat(-0.5 * d * d);
             // Unit-height g'(θ_h − α_X, β_X² + σ_f²).
             let arg = h / (Vec3A::splat(lobe.var) + sf2).max(Vec3A::splat(MIN_VAR));
-            sum += Vec3A::from(lobe.weight) * gauss3(arg);
+            sum += lobe.weight * gauss3(arg);
         }
         let fwd = sum * t.scale;
         let fwd = match adjust {
