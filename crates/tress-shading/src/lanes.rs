@@ -19,14 +19,20 @@ use crate::simd::{fused, F4, M4};
 /// stays NaN.
 #[inline(always)]
 pub(crate) fn exp<const N: usize>(x: [f32; N]) -> [f32; N] {
+    by_fours(x, 0.0, exp4)
+}
+
+/// `f` over an array of any length, four lanes at a time (the last group padded with `pad`).
+#[inline(always)]
+fn by_fours<const N: usize>(x: [f32; N], pad: f32, f: impl Fn(F4) -> F4) -> [f32; N] {
     let mut out = [0.0f32; N];
     let mut l = 0;
     while l < N {
-        let mut chunk = [0.0f32; 4];
+        let mut chunk = [pad; 4];
         let n = (N - l).min(4);
         chunk[..n].copy_from_slice(&x[l..l + n]);
-        let e = exp4(F4::from_array(chunk)).to_array();
-        out[l..l + n].copy_from_slice(&e[..n]);
+        let v = f(F4::from_array(chunk)).to_array();
+        out[l..l + n].copy_from_slice(&v[..n]);
         l += 4;
     }
     out
@@ -78,17 +84,7 @@ pub(crate) fn gauss3(x: glam::Vec3A) -> glam::Vec3A {
 /// ln x per lane for positive, normal, finite x (the only inputs the model produces).
 #[inline(always)]
 pub(crate) fn ln<const N: usize>(x: [f32; N]) -> [f32; N] {
-    let mut out = [0.0f32; N];
-    let mut l = 0;
-    while l < N {
-        let mut chunk = [1.0f32; 4];
-        let n = (N - l).min(4);
-        chunk[..n].copy_from_slice(&x[l..l + n]);
-        let v = ln4(F4::from_array(chunk)).to_array();
-        out[l..l + n].copy_from_slice(&v[..n]);
-        l += 4;
-    }
-    out
+    by_fours(x, 1.0, ln4)
 }
 
 /// ln x on four lanes (Cephes' `logf`, its polynomial by Estrin's scheme) for positive,
