@@ -2,10 +2,9 @@
 //! 10 map nodes, and a constant graph per point.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use glam::Vec2;
 use std::hint::black_box;
 use std::path::Path;
-use tress_graph::{compile, load_str, Document, ShadingContext};
+use tress_graph::{compile, load_str, Document};
 
 /// A 100-node graph: 94 chained map nodes feeding the four lobes, the dual node and the output.
 fn hundred_nodes() -> Document {
@@ -36,19 +35,9 @@ fn hundred_nodes() -> Document {
     load_str(&text, "bench").expect("bench graph loads")
 }
 
-/// A varying graph with 10 map nodes (per point and per strand) feeding every lobe.
-const VARYING: &str = include_str!("../benches/varying.json");
-
-fn contexts() -> Vec<ShadingContext> {
-    (0..1024u32)
-        .map(|k| ShadingContext {
-            strand: k / 16,
-            t: (k % 16) as f32 / 15.0,
-            root_uv: Vec2::new((k % 37) as f32 / 37.0, (k % 41) as f32 / 41.0),
-            ..Default::default()
-        })
-        .collect()
-}
+#[path = "workload/mod.rs"]
+mod workload;
+use workload::{contexts, VARYING};
 
 fn benches(c: &mut Criterion) {
     let big = hundred_nodes();

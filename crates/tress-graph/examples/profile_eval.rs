@@ -1,24 +1,13 @@
 //! Evaluates the benchmark's varying graph N times (default 100 000): a fixed workload for
 //! instruction counting (`valgrind --tool=callgrind`), independent of machine load.
 
-use glam::Vec2;
 use std::hint::black_box;
 use std::path::Path;
-use tress_graph::{compile, load_str, ShadingContext};
+use tress_graph::{compile, load_str};
 
-/// A varying graph with 10 map nodes (per point and per strand) feeding every lobe.
-const VARYING: &str = include_str!("../benches/varying.json");
-
-fn contexts() -> Vec<ShadingContext> {
-    (0..1024u32)
-        .map(|k| ShadingContext {
-            strand: k / 16,
-            t: (k % 16) as f32 / 15.0,
-            root_uv: Vec2::new((k % 37) as f32 / 37.0, (k % 41) as f32 / 41.0),
-            ..Default::default()
-        })
-        .collect()
-}
+#[path = "../benches/workload/mod.rs"]
+mod workload;
+use workload::{contexts, VARYING};
 
 fn main() {
     let mut args = std::env::args().skip(1);

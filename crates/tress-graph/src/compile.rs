@@ -610,16 +610,8 @@ fn write_field(m: &mut Material, f: Field, v: Vec3) {
         }
         ForwardColor | ForwardIntensity | BackColor | BackIntensity | BackShift | BackWidth
         | DF | DB => {
-            let Some(mp) = multiple_of(m) else { return };
-            match f {
-                ForwardColor => mp.forward_color = v,
-                ForwardIntensity => mp.forward_intensity = v.x,
-                BackColor => mp.back_color = v,
-                BackIntensity => mp.back_intensity = v.x,
-                BackShift => mp.back_shift_deg = v.x,
-                BackWidth => mp.back_width_deg = v.x,
-                DF => mp.d_f = v.x,
-                _ => mp.d_b = v.x,
+            if let Some(mp) = multiple_of(m) {
+                write_dual(mp, f, v);
             }
         }
         SigmaA | Eta | BetaM | BetaN | Alpha => {
