@@ -43,20 +43,33 @@ fn direction_pairs(n: usize) -> Vec<(Vec3, Vec3)> {
         .collect()
 }
 
-/// Median nanoseconds per call of `f` over the direction pairs.
-fn time_ns(pairs: &[(Vec3, Vec3)], mut f: impl FnMut(Vec3, Vec3, u32) -> f32) -> f64 {
-    let mut batches = Vec::new();
-    for _ in 0..15 {
-        let start = Instant::now();
-        let mut acc = 0.0f32;
-        for (i, &(wo, wi)) in pairs.iter().enumerate() {
-            acc += f(black_box(wo), black_box(wi), i as u32);
+/// One timed function of direction pairs and a strand index.
+type Timed<'a> = Box<dyn FnMut(Vec3, Vec3, u32) -> f32 + 'a>;
+
+/// Median nanoseconds per call of each function over the direction pairs. The batches run
+/// round-robin (one batch of each function, then the next round), so a slow spell of a
+/// shared machine falls on every function alike and the ratios stay meaningful.
+fn time_ns<const N: usize>(pairs: &[(Vec3, Vec3)], mut fs: [Timed; N]) -> [f64; N] {
+    const ROUNDS: usize = 31;
+    let mut batches: [Vec<f64>; N] = std::array::from_fn(|_| Vec::with_capacity(ROUNDS));
+    for round in 0..=ROUNDS {
+        for (f, out) in fs.iter_mut().zip(&mut batches) {
+            let start = Instant::now();
+            let mut acc = 0.0f32;
+            for (i, &(wo, wi)) in pairs.iter().enumerate() {
+                acc += f(black_box(wo), black_box(wi), i as u32);
+            }
+            black_box(acc);
+            // Round 0 warms caches and frequency scaling.
+            if round > 0 {
+                out.push(start.elapsed().as_secs_f64() * 1e9 / pairs.len() as f64);
+            }
         }
-        black_box(acc);
-        batches.push(start.elapsed().as_secs_f64() * 1e9 / pairs.len() as f64);
     }
-    batches.sort_by(f64::total_cmp);
-    batches[batches.len() / 2]
+    batches.map(|mut b| {
+        b.sort_by(f64::total_cmp);
+        b[b.len() / 2]
+    })
 }
 
 /// Runs the benchmark and returns its report.
@@ -86,19 +99,27 @@ fn shading() -> String {
     let physical = PhysicalHair::new(&PhysicalParams::default(), 0.3);
     let cache = TableCache::new();
     let dual = DualAfc::new(&AfcParams::default(), &MultipleParams::default(), &cache);
+    // The renderer shades a constant material with its per-inclination terms tabulated; a
+    // varying one is prepared per point and computes them per evaluation.
+    let tabulated = dual.clone().tabulated();
     let fs = dual.forward_from_hair_count(0.2, 3.0);
     // A fractional count (from a density map) keeps both the direct and the scattered branch.
     let fs_half = dual.forward_from_hair_count(0.2, 0.5);
-    // Warm up caches and frequency scaling before anything is timed.
-    time_ns(&pairs, |wo, wi, s| afc.eval(wo, wi, s).total().x);
-    let t_afc = time_ns(&pairs, |wo, wi, s| afc.eval(wo, wi, s).total().x);
-    let t_phys = time_ns(&pairs, |wo, wi, _| physical.eval(wo, wi).total().x);
-    let t_dual = time_ns(&pairs, |wo, wi, s| dual.eval(wo, wi, s, &fs).total().x);
-    let t_half = time_ns(&pairs, |wo, wi, s| dual.eval(wo, wi, s, &fs_half).total().x);
+    let [t_afc, t_phys, t_dual, t_half, t_dual_pp, t_half_pp] = time_ns(
+        &pairs,
+        [
+            Box::new(|wo, wi, s| afc.eval(wo, wi, s).total().x),
+            Box::new(|wo, wi, _| physical.eval(wo, wi).total().x),
+            Box::new(|wo, wi, s| tabulated.eval(wo, wi, s, &fs).total().x),
+            Box::new(|wo, wi, s| tabulated.eval(wo, wi, s, &fs_half).total().x),
+            Box::new(|wo, wi, s| dual.eval(wo, wi, s, &fs).total().x),
+            Box::new(|wo, wi, s| dual.eval(wo, wi, s, &fs_half).total().x),
+        ],
+    );
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "shading, single thread, {} direction pairs, median of 15 batches",
+        "shading, single thread, {} direction pairs, median of 31 interleaved batches",
         pairs.len()
     );
     let _ = writeln!(out, "  physical eval        {t_phys:8.1} ns   (target ≤ 150 ns; pbrt f() ≈ {PBRT_F_NS} ns here)");
@@ -106,8 +127,16 @@ fn shading() -> String {
         out,
         "  afc eval             {t_afc:8.1} ns   (target ≤ 55 ns = pbrt/5)"
     );
-    let _ = writeln!(out, "  dual afc eval n=3    {t_dual:8.1} ns");
+    let _ = writeln!(
+        out,
+        "  dual afc eval n=3    {t_dual:8.1} ns   (constant material: terms tabulated)"
+    );
     let _ = writeln!(out, "  dual afc eval n=0.5  {t_half:8.1} ns");
+    let _ = writeln!(
+        out,
+        "  per-point dual n=3   {t_dual_pp:8.1} ns   (varying material: terms per evaluation)"
+    );
+    let _ = writeln!(out, "  per-point dual n=0.5 {t_half_pp:8.1} ns");
     let _ = writeln!(out, "  ratio physical/afc   {:8.2}", t_phys / t_afc);
     let _ = writeln!(
         out,
@@ -119,6 +148,12 @@ fn shading() -> String {
         "  ratio dual/afc       {:8.2}   (target ≤ 2.5; n = 0.5: {:.2})",
         t_dual / t_afc,
         t_half / t_afc
+    );
+    let _ = writeln!(
+        out,
+        "  ratio per-point/afc  {:8.2}   (n = 0.5: {:.2})",
+        t_dual_pp / t_afc,
+        t_half_pp / t_afc
     );
     out
 }

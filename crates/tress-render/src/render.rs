@@ -72,7 +72,9 @@ struct LightAt {
 impl<'a> Shading<'a> {
     pub fn new(material: &'a CompiledMaterial, cache: &'a TableCache) -> Shading<'a> {
         let constant = if material.is_constant() {
-            material.constant_material().map(|m| Shader::new(m, cache))
+            material
+                .constant_material()
+                .map(|m| Shader::for_many_points(m, cache))
         } else {
             None
         };

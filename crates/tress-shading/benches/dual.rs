@@ -81,15 +81,28 @@ fn bench_dual(c: &mut Criterion) {
             black_box(r)
         })
     });
-    c.bench_function("dual_eval_hair_count_n3", |b| {
-        let mut i = 0usize;
-        b.iter(|| {
-            let (wo, wi) = d[i & 255];
-            let r = dual.eval_hair_count(black_box(wo), black_box(wi), i as u32, black_box(3.0));
-            i += 1;
-            black_box(r)
-        })
+    // The renderer's path for a constant material: per-inclination terms tabulated once.
+    let tabulated = dual.clone().tabulated();
+    c.bench_function("dual_tabulate", |b| {
+        b.iter(|| black_box(black_box(&dual).clone().tabulated()))
     });
+    for (name, d_afc) in [
+        ("dual_eval_hair_count", &dual),
+        ("dual_eval_hair_count_tabulated", &tabulated),
+    ] {
+        for (suffix, n) in [("_n3", 3.0f32), ("_n0.5", 0.5)] {
+            c.bench_function(&format!("{name}{suffix}"), |b| {
+                let mut i = 0usize;
+                b.iter(|| {
+                    let (wo, wi) = d[i & 255];
+                    let r =
+                        d_afc.eval_hair_count(black_box(wo), black_box(wi), i as u32, black_box(n));
+                    i += 1;
+                    black_box(r)
+                })
+            });
+        }
+    }
     let mut g = c.benchmark_group("physical");
     g.sample_size(10);
     let pp = PhysicalParams::default();

@@ -1,5 +1,6 @@
 //! Runs one shading function many times for instruction-level profiling (callgrind, perf):
-//! `cargo run --release -p tress-shading --example profile_eval -- afc|physical|dual0|dual3|dual05|terms|angles|empty [N]`.
+//! `cargo run --release -p tress-shading --example profile_eval -- afc|physical|dual0|dual3|dual05|terms|angles|empty [N]`
+//! (environment: `FTZ=1` flushes subnormals, `TAB=1` tabulates the dual terms).
 
 use glam::Vec3;
 use std::hint::black_box;
@@ -32,6 +33,12 @@ fn main() {
     let phys = PhysicalHair::new(&PhysicalParams::default(), 0.3);
     let cache = TableCache::new();
     let dual = DualAfc::new(&AfcParams::default(), &MultipleParams::default(), &cache);
+    // TAB=1: the per-inclination table a constant material gets in the renderer.
+    let dual = if std::env::var_os("TAB").is_some() {
+        dual.tabulated()
+    } else {
+        dual
+    };
     let mut acc = 0.0f32;
     if std::env::var_os("FTZ").is_some() {
         #[allow(deprecated)]

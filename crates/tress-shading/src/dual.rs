@@ -616,6 +616,75 @@ pub struct DualAfc {
     d_f: f32,
     d_b: f32,
     normalization: Normalization,
+    /// The θ_i-dependent terms per table inclination, for a material shading many points
+    /// ([`DualAfc::tabulated`]); `None` computes them per evaluation.
+    per_theta: Option<Arc<[BackForward]>>,
+}
+
+/// What the back and forward scattering parts need at one incident inclination, with the
+/// artist adjustments folded in: the moments, the normalization and the A_b / Δ_b / σ_b
+/// formulas reduced to per-channel factors.
+#[derive(Clone, Copy, Debug)]
+struct BackForward {
+    /// Normalized ā_f, clamped at 0 (the light passed on by each hair in front).
+    a_f: Vec3A,
+    /// β̄_f², clamped at 0.
+    beta_f2: Vec3A,
+    /// Δ_b + α_Back (radians).
+    back_center: Vec3A,
+    /// σ_b² (radians²), before the artist's width.
+    var_b: Vec3A,
+    /// C_Back I_Back A_b.
+    back_weight: Vec3A,
+    /// C_Forward I_Forward × the normalization scale.
+    forward_weight: Vec3A,
+    /// 1 / (σ_b² ⊕ β_Back) of the direct back scattering.
+    direct_inv_var: Vec3A,
+    /// 1 / sqrt(2π (σ_b² ⊕ β_Back)), its unit-area normalization.
+    direct_norm: Vec3A,
+}
+
+impl BackForward {
+    #[inline]
+    fn of(t: &Terms, adjust: Option<&Adjust>) -> Self {
+        let (back, forward, back_shift, back_width) = match adjust {
+            Some(a) => (
+                Vec3A::from(a.back),
+                Vec3A::from(a.forward),
+                a.back_shift,
+                a.back_width,
+            ),
+            None => (Vec3A::ONE, Vec3A::ONE, 0.0, 0.0),
+        };
+        let var_b = t.sigma_b * t.sigma_b;
+        let direct_inv_var = Vec3A::ONE / widen3(var_b, back_width).max(Vec3A::splat(MIN_VAR));
+        BackForward {
+            a_f: t.a_f.max(Vec3A::ZERO),
+            beta_f2: t.beta_f2.max(Vec3A::ZERO),
+            back_center: t.delta_b + Vec3A::splat(back_shift),
+            var_b,
+            back_weight: back * t.big_a_b,
+            forward_weight: forward * t.scale,
+            direct_inv_var,
+            direct_norm: (direct_inv_var * (0.5 / PI)).sqrt(),
+        }
+    }
+
+    /// `self + (next − self) t` per field.
+    #[inline(always)]
+    fn lerp(&self, next: &Self, t: f32) -> Self {
+        let l = |a: Vec3A, b: Vec3A| a + (b - a) * t;
+        BackForward {
+            a_f: l(self.a_f, next.a_f),
+            beta_f2: l(self.beta_f2, next.beta_f2),
+            back_center: l(self.back_center, next.back_center),
+            var_b: l(self.var_b, next.var_b),
+            back_weight: l(self.back_weight, next.back_weight),
+            forward_weight: l(self.forward_weight, next.forward_weight),
+            direct_inv_var: l(self.direct_inv_var, next.direct_inv_var),
+            direct_norm: l(self.direct_norm, next.direct_norm),
+        }
+    }
 }
 
 /// Dual scattering of one light: the single-scattering parts (already × δ) and the back and
@@ -683,6 +752,52 @@ impl DualAfc {
             d_f: multiple.d_f,
             d_b: multiple.d_b,
             normalization: multiple.normalization,
+            per_theta: None,
+        }
+    }
+
+    /// This material with its θ_i-dependent terms tabulated at the [`TABLE_SIZE`] table
+    /// inclinations (about 8 µs): worth it for a material that shades many points, such as a
+    /// constant material over a whole image, not for one prepared per point. Each evaluation
+    /// then interpolates the final per-channel factors instead of combining the moments and
+    /// running the A_b / Δ_b / σ_b formulas; the two agree to the interpolation error.
+    pub fn tabulated(mut self) -> Self {
+        let rows: Vec<BackForward> = (0..TABLE_SIZE)
+            .map(|k| {
+                let t = self.attenuations_at_row(k);
+                BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust))
+            })
+            .collect();
+        self.per_theta = Some(rows.into());
+        self
+    }
+
+    /// Whether [`DualAfc::tabulated`] made this material.
+    pub fn is_tabulated(&self) -> bool {
+        self.per_theta.is_some()
+    }
+
+    /// [`DualAfc::attenuations`] exactly at table entry `k`.
+    fn attenuations_at_row(&self, k: usize) -> Terms {
+        let [l0, l1, l2] = self.tables.longitudinal[k];
+        let m = |c: &[Vec3A; 3]| c[0] * l0 + c[1] * l1 + c[2] * l2;
+        let [b, f, bs, fs, bv, fv] = &self.coef;
+        from_moments([m(b), m(f), m(bs), m(fs), m(bv), m(fv)], self.normalization)
+    }
+
+    /// The factors of the back and forward scattering parts at θ_i: interpolated from the
+    /// per-θ table when there is one.
+    #[inline(always)]
+    fn back_forward(&self, theta_i: f32, adjust: Option<&Adjust>) -> BackForward {
+        match &self.per_theta {
+            Some(rows) if adjust.is_some() => {
+                let (i, t) = table_lookup(theta_i);
+                rows[i].lerp(&rows[i + 1], t)
+            }
+            _ => BackForward::of(
+                &with_back_terms(self.attenuations(theta_i), self.d_b),
+                adjust,
+            ),
         }
     }
 
@@ -716,7 +831,10 @@ impl DualAfc {
     /// `T_f = d_f ā_f(θ_i)^n`, `σ_f² = n β̄_f²(θ_i)` for n ≥ 1; for 0 < n < 1 both blend
     /// linearly from "no hair" (T_f = δ = 1) so that T_f and δ are continuous and T_f − δ ≥ 0.
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
-        hair_count(n, self.d_f, || self.attenuations(theta_i))
+        hair_count(n, self.d_f, || {
+            let b = self.back_forward(theta_i, Some(&self.adjust));
+            (b.a_f, b.beta_f2)
+        })
     }
 
     /// Global terms accumulated over the individual hairs crossed toward the light, given the
@@ -751,9 +869,9 @@ impl DualAfc {
     #[inline]
     pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, strand: u32, n: f32) -> DualSample {
         let a = PairAngles::of(wo, wi);
-        let att = self.attenuations(a.theta_i);
-        let fs = hair_count(n, self.d_f, || att);
-        self.eval_pair(&a, strand, &fs, Some(&self.adjust), Some(att))
+        let bf = self.back_forward(a.theta_i, Some(&self.adjust));
+        let fs = hair_count(n, self.d_f, || (bf.a_f, bf.beta_f2));
+        self.eval_pair(&a, strand, &fs, Some(&self.adjust), Some(bf))
     }
 
     #[inline]
@@ -763,7 +881,7 @@ impl DualAfc {
         strand: u32,
         fs: &ForwardScatter,
         adjust: Option<&Adjust>,
-        att: Option<Terms>,
+        bf: Option<BackForward>,
     ) -> DualSample {
         let a = *a;
         let g = Globals::of(fs);
@@ -775,14 +893,14 @@ impl DualAfc {
                 .scaled(Vec3::splat(g.delta));
         }
         if g.has_direct || g.has_scatter {
-            let att = att.unwrap_or_else(|| self.attenuations(a.theta_i));
-            let t = with_back_terms(att, self.d_b);
+            let bf = bf.unwrap_or_else(|| self.back_forward(a.theta_i, adjust));
+            let back_width = adjust.map_or(0.0, |adj| adj.back_width);
             let lobes = [0, 1, 2].map(|k| ScatterLobe {
                 weight: self.scatter_w[k],
                 shift: self.shift[k],
                 var: self.var[k],
             });
-            let (back, forward) = assemble(&a, &t, &g, adjust, self.d_f, self.d_b, &lobes);
+            let (back, forward) = assemble(&a, &bf, &g, back_width, self.d_f, self.d_b, &lobes);
             out.back = back;
             out.forward = forward;
         }
@@ -862,15 +980,15 @@ fn with_back_terms(mut t: Terms, d_b: f32) -> Terms {
 const LN_MIN_THROUGH: f32 = -69.0;
 
 #[inline]
-fn hair_count(n: f32, d_f: f32, terms: impl FnOnce() -> Terms) -> ForwardScatter {
+/// `forward` gives the clamped ā_f and β̄_f² at θ_i (asked for only when there is hair).
+fn hair_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> ForwardScatter {
     // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
     if n.is_nan() || n <= 0.0 {
         return ForwardScatter::none();
     }
     let n = n.min(1e6);
-    let t = terms();
-    let af = t.a_f.max(Vec3A::ZERO);
-    let sigma_f2 = (t.beta_f2.max(Vec3A::ZERO) * n).into();
+    let (af, beta_f2) = forward();
+    let sigma_f2 = (beta_f2 * n).into();
     if n < 1.0 {
         ForwardScatter {
             t_f: (Vec3A::splat(1.0 - n) + af * (d_f * n)).into(),
@@ -944,15 +1062,15 @@ struct ScatterLobe {
     var: f32,
 }
 
-/// The back and forward scattering parts of P (model.md §4) given the dual terms at θ_i and
-/// the forward-scattering lobes. The three channels go side by side in SIMD lanes (one
-/// division, square root and batch of exponentials per Gaussian, not one per channel).
+/// The back and forward scattering parts of P (model.md §4) given the factors at θ_i and the
+/// forward-scattering lobes. The three channels go side by side in SIMD lanes (one division,
+/// square root and batch of exponentials per Gaussian, not one per channel).
 #[inline]
 fn assemble(
     a: &PairAngles,
-    t: &Terms,
+    bf: &BackForward,
     g: &Globals,
-    adjust: Option<&Adjust>,
+    back_width: f32,
     d_f: f32,
     d_b: f32,
     lobes: &[ScatterLobe],
@@ -960,41 +1078,24 @@ fn assemble(
     use crate::lanes::gauss3;
     // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
     let k = a.projection;
-    let (back_shift, back_width) = match adjust {
-        Some(adj) => (adj.back_shift, adj.back_width),
-        None => (0.0, 0.0),
-    };
-    let back_w = |v: Vec3A| match adjust {
-        Some(adj) => Vec3A::from(adj.back) * v,
-        None => v,
-    };
-    let theta_h = Vec3A::splat(a.theta_h);
     // x = θ_h − Δ_b − α_Back per channel.
-    let x = theta_h - t.delta_b - Vec3A::splat(back_shift);
+    let x = Vec3A::splat(a.theta_h) - bf.back_center;
     let half_x2 = -0.5 * x * x;
-    let sigma_b = t.sigma_b;
-    let var_b = sigma_b * sigma_b;
-    // A unit-area Gaussian g(x, v ⊕ β_Back) as its exponent and its 1/sqrt(2πv).
-    let area = |extra: Vec3A| {
-        let inv_v = Vec3A::ONE / widen3(var_b + extra, back_width).max(Vec3A::splat(MIN_VAR));
-        (half_x2 * inv_v, (inv_v * (0.5 / PI)).sqrt())
-    };
-    let big_a_b = t.big_a_b;
     let mut back = Vec3A::ZERO;
     let mut forward = Vec3A::ZERO;
     if g.has_direct {
-        let (e, n) = area(Vec3A::ZERO);
-        let gb = gauss3(e) * n;
+        // A unit-area Gaussian g(x, σ_b² ⊕ β_Back).
+        let gb = gauss3(half_x2 * bf.direct_inv_var) * bf.direct_norm;
         // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
-        back += back_w(big_a_b * gb * (2.0 / PI)) * (g.delta * d_b * k);
+        back += bf.back_weight * gb * (2.0 / PI * g.delta * d_b * k);
     }
     if g.has_scatter {
         let sf2 = g.sigma_f2;
-        let (e, n) = area(sf2);
-        let gb = gauss3(e) * n;
+        let inv_v = Vec3A::ONE / widen3(bf.var_b + sf2, back_width).max(Vec3A::splat(MIN_VAR));
+        let gb = gauss3(half_x2 * inv_v) * (inv_v * (0.5 / PI)).sqrt();
         // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
         let through = g.through;
-        back += back_w(big_a_b * gb * 2.0) * through * (d_f * d_b * k);
+        back += bf.back_weight * gb * through * (2.0 * d_f * d_b * k);
         let mut sum = Vec3A::ZERO;
         for lobe in lobes {
             let d = a.theta_h - lobe.shift;
@@ -1003,12 +1104,7 @@ fn assemble(
             let arg = h / (Vec3A::splat(lobe.var) + sf2).max(Vec3A::splat(MIN_VAR));
             sum += lobe.weight * gauss3(arg);
         }
-        let fwd = sum * t.scale;
-        let fwd = match adjust {
-            Some(adj) => Vec3A::from(adj.forward) * fwd,
-            None => fwd,
-        };
-        forward = fwd * through * (d_f * k);
+        forward = sum * bf.forward_weight * through * (d_f * k);
     }
     (back.into(), forward.into())
 }
@@ -1327,7 +1423,10 @@ impl PhysicalDual {
 
     /// As [`DualAfc::forward_from_hair_count`].
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
-        hair_count(n, self.d_f, || self.attenuations(theta_i))
+        hair_count(n, self.d_f, || {
+            let t = self.attenuations(theta_i);
+            (t.a_f.max(Vec3A::ZERO), t.beta_f2.max(Vec3A::ZERO))
+        })
     }
 
     /// As [`DualAfc::forward_accumulate`].
@@ -1355,14 +1454,22 @@ impl PhysicalDual {
         }
         if g.has_direct || g.has_scatter {
             let t = with_back_terms(self.attenuations(a.theta_i), self.d_b);
+            let bf = BackForward::of(&t, Some(&self.adjust));
             let r = self.tables.row_at(a.theta_i);
             let lobes = [0, 1, 2, 3].map(|p| ScatterLobe {
                 weight: Vec3A::from(r.scatter[p]),
                 shift: r.shift[p],
                 var: r.var[p],
             });
-            let (back, forward) =
-                assemble(&a, &t, &g, Some(&self.adjust), self.d_f, self.d_b, &lobes);
+            let (back, forward) = assemble(
+                &a,
+                &bf,
+                &g,
+                self.adjust.back_width,
+                self.d_f,
+                self.d_b,
+                &lobes,
+            );
             out.back = back;
             out.forward = forward;
         }

@@ -131,6 +131,18 @@ impl Shader {
         Shader { kind }
     }
 
+    /// [`Shader::new`] for a material that shades many points (a constant material over a
+    /// whole image): the AFC dual scattering also tabulates its per-inclination terms
+    /// ([`DualAfc::tabulated`]), which costs microseconds once and saves time on every light
+    /// of every point.
+    pub fn for_many_points(m: &Material, cache: &TableCache) -> Self {
+        let kind = match Self::new(m, cache).kind {
+            Kind::AfcDual(d) => Kind::AfcDual(Box::new(d.tabulated())),
+            other => other,
+        };
+        Shader { kind }
+    }
+
     /// Whether this shader computes multiple scattering (and so reads [`ForwardScatter`]).
     pub fn has_multiple(&self) -> bool {
         matches!(self.kind, Kind::AfcDual(_) | Kind::PhysicalDual(_))

@@ -591,3 +591,75 @@ fn eval_hair_count_equals_forward_then_eval() {
         }
     }
 }
+
+#[test]
+fn tabulated_eval_hair_count_equals_forward_then_eval() {
+    let cache = TableCache::new();
+    let m = auburn();
+    let d = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache).tabulated();
+    assert!(d.is_tabulated());
+    for (k, (wo, wi)) in random_pairs(500, 22).into_iter().enumerate() {
+        let th = PairAngles::of(wo, wi).theta_i;
+        for n in [0.0f32, 0.25, 1.0, 2.0, 3.7, 12.0] {
+            let fs = d.forward_from_hair_count(th, n);
+            assert_eq!(
+                d.eval_hair_count(wo, wi, k as u32, n),
+                d.eval(wo, wi, k as u32, &fs),
+                "pair {k} n {n}"
+            );
+        }
+    }
+}
+
+/// The per-inclination table interpolates the final factors where the per-point path
+/// interpolates the moments: both must give the same P to within the interpolation error,
+/// for materials with every artist control moved and for both normalizations.
+#[test]
+fn tabulated_terms_agree_with_per_point_terms() {
+    let cache = TableCache::new();
+    let auburn = auburn();
+    let mut edited = auburn.multiple.expect("multiple");
+    edited.forward_color = Vec3::new(0.4, 1.3, 0.8);
+    edited.back_intensity = 1.7;
+    edited.back_shift_deg = -5.0;
+    edited.back_width_deg = -4.0;
+    edited.normalization = Normalization::Unit;
+    let mut widened = auburn.multiple.expect("multiple");
+    widened.back_width_deg = 8.0;
+    let cases = [
+        ("auburn", auburn.single, auburn.multiple.expect("multiple")),
+        ("auburn edited", auburn.single, edited),
+        ("auburn widened", auburn.single, widened),
+        ("blonde", blonde(), MultipleParams::default()),
+        ("black", black(), MultipleParams::default()),
+    ];
+    let pairs = random_pairs(4000, 23);
+    for (name, single, mp) in cases {
+        let per_point = DualAfc::new(&single, &mp, &cache);
+        let tab = per_point.clone().tabulated();
+        let (mut worst, mut scale) = (0.0f32, 0.0f32);
+        for n in [0.0f32, 0.5, 1.0, 3.0, 8.0] {
+            for (k, &(wo, wi)) in pairs.iter().enumerate() {
+                let a = per_point.eval_hair_count(wo, wi, k as u32, n);
+                let b = tab.eval_hair_count(wo, wi, k as u32, n);
+                // The single-scattering part does not touch the table: equal bits.
+                assert_eq!(a.single, b.single, "{name}: pair {k} n {n}");
+                for (x, y) in [(a.back, b.back), (a.forward, b.forward)] {
+                    worst = worst.max((x - y).abs().max_element());
+                    scale = scale.max(x.max_element());
+                }
+            }
+        }
+        assert!(scale > 0.0, "{name}: no multiple scattering to compare");
+        // Differences relative to the largest value of the part (the peaks are where
+        // interpolating a product differs most from the product of interpolations).
+        assert!(
+            worst <= 2e-3 * scale,
+            "{name}: tabulated vs per point differ by {worst:e} (largest value {scale:e})"
+        );
+        eprintln!(
+            "{name}: tabulated vs per point {:.2e} of the peak",
+            worst / scale
+        );
+    }
+}
