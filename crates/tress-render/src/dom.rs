@@ -112,10 +112,13 @@ pub(crate) struct DeepOpacityMap {
     z0: Vec<f32>,
     /// Depth extent covered by the layers.
     extent: f32,
-    /// Hair count inside each layer, `[texel][layer]`.
-    bins: Vec<f32>,
-    /// Cumulative count up to and including each layer.
+    /// Cumulative hair count up to and including each layer, `[texel][layer]`, from
+    /// `cumulative_start` on: a lookup reads one texel's layers, which start on a cache line
+    /// (16 layers are one line), so each of the four texels of a lookup costs one memory
+    /// access. A layer's own count is the difference of neighbours.
     cumulative: Vec<f32>,
+    /// Where texel 0 starts in `cumulative` (64-byte aligned).
+    cumulative_start: usize,
 }
 
 impl DeepOpacityMap {
@@ -265,12 +268,20 @@ impl DeepOpacityMap {
         ph.mark("dom convert");
         let bins = blur_layers(&raw, res, layers);
         ph.mark("dom blur");
-        let mut cumulative = bins.clone();
-        cumulative.par_chunks_mut(layers).for_each(|c| {
-            for k in 1..c.len() {
-                c[k] += c[k - 1];
-            }
-        });
+        // Up to 15 floats of slack put texel 0 on a 64-byte boundary; the buffer is never
+        // resized, so the offset stays valid.
+        let mut cumulative = vec![0.0f32; bins.len() + 15];
+        let cumulative_start = cumulative.as_ptr().align_offset(64).min(15);
+        cumulative[cumulative_start..cumulative_start + bins.len()]
+            .par_chunks_mut(layers)
+            .zip(bins.par_chunks(layers))
+            .for_each(|(c, b)| {
+                let mut sum = 0.0;
+                for (c, b) in c.iter_mut().zip(b) {
+                    sum += b;
+                    *c = sum;
+                }
+            });
         ph.mark("dom cumulative");
         Some(DeepOpacityMap {
             view,
@@ -278,8 +289,8 @@ impl DeepOpacityMap {
             layers,
             z0,
             extent,
-            bins,
             cumulative,
+            cumulative_start,
         })
     }
 
@@ -310,17 +321,14 @@ impl DeepOpacityMap {
                 continue;
             }
             let qd = layer_position((z - zs) / self.extent, lf);
-            let base = t * self.layers;
+            let base = self.cumulative_start + t * self.layers;
+            let cum = &self.cumulative[base..base + self.layers];
             let k = qd as usize;
             let v = if k >= self.layers {
-                self.cumulative[base + self.layers - 1]
+                cum[self.layers - 1]
             } else {
-                let before = if k == 0 {
-                    0.0
-                } else {
-                    self.cumulative[base + k - 1]
-                };
-                before + (qd - k as f32) * self.bins[base + k]
+                let before = if k == 0 { 0.0 } else { cum[k - 1] };
+                before + (qd - k as f32) * (cum[k] - before)
             };
             n += w * v;
         }

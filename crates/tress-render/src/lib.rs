@@ -379,20 +379,25 @@ pub struct PreviewStep {
 }
 
 /// The refinement ladder of a preview: (width, height, samples) from coarse to the settings'.
+/// A quarter-resolution image first (fast: the first thing an edit shows), then the full size
+/// at one sample (the renderer's preview mode), then, with more samples asked for, the full
+/// size at the settings' samples. There is no half-resolution step: at 256² it delayed the
+/// full-size image by a third and showed little the quarter one did not.
 pub fn preview_levels(settings: &RenderSettings) -> Vec<(u32, u32, u32)> {
     let mut out = Vec::new();
-    for div in [4u32, 2] {
-        let (w, h) = (settings.width / div, settings.height / div);
-        if w >= 16 && h >= 16 {
-            out.push((w, h, 1));
-        }
+    let (w, h) = (settings.width / 4, settings.height / 4);
+    if w >= 16 && h >= 16 {
+        out.push((w, h, 1));
     }
-    out.push((settings.width, settings.height, settings.samples));
+    out.push((settings.width, settings.height, 1));
+    if settings.samples > 1 {
+        out.push((settings.width, settings.height, settings.samples));
+    }
     out
 }
 
-/// A progressive render for the editor: the levels of [`preview_levels`] (quarter, half, then
-/// full resolution), calling `on_image` with each finished image. The shadow maps are built
+/// A progressive render for the editor: the levels of [`preview_levels`] (quarter resolution,
+/// full resolution at one sample, then at the settings' samples), calling `on_image` with each finished image. The shadow maps are built
 /// once and shared by every level. Raising `cancel` stops between tiles; the images already
 /// delivered stay valid. Returns the last image. (A [`PreviewSession`] also keeps the shadow
 /// maps from one preview to the next.)

@@ -631,6 +631,11 @@ fn render_tile(
         let inv_l2 = 1.0 / l2;
         let inv_l = inv_l2.sqrt();
         let reach = g.wa.max(g.wb) + 0.5;
+        // Per pixel step along a row: u grows by d.x / l², the signed distance to the axis
+        // by −d.y / l; a sample covers the ribbon only where |distance| < `band`.
+        let du_dx = Slope::new(d.x * inv_l2);
+        let dsd_dx = Slope::new(-d.y * inv_l);
+        let band = reach + 1e-3;
         // Pixel p covers [p, p + 1): only pixels within `reach` of the segment's box count.
         let lo = g.a.min(g.b) - Vec2::splat(reach);
         let hi = g.a.max(g.b) + Vec2::splat(reach);
@@ -639,27 +644,34 @@ fn render_tile(
         for py in ry0 as isize..=ry1 {
             let py = py as usize;
             let yc = fy0 + py as f32;
-            // x range of the segment within this row's band.
-            let (mut xa, mut xb) = (g.a.x.min(g.b.x), g.a.x.max(g.b.x));
-            if d.y.abs() > 1e-6 {
-                let u0 = ((yc - reach - g.a.y) / d.y).clamp(0.0, 1.0);
-                let u1 = ((yc + 1.0 + reach - g.a.y) / d.y).clamp(0.0, 1.0);
-                let (x_0, x_1) = (g.a.x + d.x * u0, g.a.x + d.x * u1);
-                xa = x_0.min(x_1);
-                xb = x_0.max(x_1);
+            // The pixels of this row a sample of which can fall on the ribbon: along the row
+            // the sample's u and its signed distance to the axis are linear in x, so each
+            // bound is an interval, and no pixel outside their union can be covered. The
+            // parameter slack and the one pixel margin absorb rounding (pixels inside still
+            // run the exact test below).
+            let (mut x_lo, mut x_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for off in pattern {
+                let v0 = Vec2::new(fx0 + off.x - g.a.x, yc + off.y - g.a.y);
+                let (ua, ub) = du_dx.span(v0.dot(d) * inv_l2, -1e-4, 1.0 + 1e-4);
+                let sd0 = (d.x * v0.y - d.y * v0.x) * inv_l;
+                let (sa, sb) = dsd_dx.span(sd0, -band, band);
+                let (a, b) = (ua.max(sa), ub.min(sb));
+                if a <= b {
+                    x_lo = x_lo.min(a);
+                    x_hi = x_hi.max(b);
+                }
             }
-            let rx0 = (ffloor(xa - reach - fx0).max(0.0)) as usize;
-            let rx1 = ffloor(xb + reach - fx0).min(tw as f32 - 1.0);
-            if rx1 < 0.0 {
+            if x_lo > x_hi {
                 continue;
             }
-            for px in rx0..=rx1 as usize {
+            let rx0 = ffloor(x_lo.max(-1.0)) - 1.0;
+            let rx1 = ffloor(x_hi.min(tw as f32)) + 1.0;
+            let (rx0, rx1) = (rx0.max(0.0), rx1.min(tw as f32 - 1.0));
+            if rx1 < rx0 {
+                continue;
+            }
+            for px in rx0 as usize..=rx1 as usize {
                 let base = Vec2::new(fx0 + px as f32, yc);
-                // The pixel center's distance to the axis line rules most pixels out at once.
-                let vc = base + Vec2::splat(0.5) - g.a;
-                if (d.x * vc.y - d.y * vc.x).abs() * inv_l > reach + 0.7072 {
-                    continue;
-                }
                 let mut cov = 0.0f32;
                 let mut u_acc = 0.0f32;
                 let mut h_acc = 0.0f32;
@@ -677,10 +689,11 @@ fn render_tile(
                     let hi = (sd + 0.5).min(hw);
                     let c = hi - lo;
                     if c > 0.0 {
+                        let inv_hw = 1.0 / hw.max(1e-6);
                         cov += c;
                         u_acc += c * u;
-                        h_acc += c * (0.5 * (lo + hi) / hw.max(1e-6));
-                        spread += c * (c / (2.0 * hw.max(1e-6)));
+                        h_acc += c * (0.5 * (lo + hi) * inv_hw);
+                        spread += c * (0.5 * c * inv_hw);
                     }
                 }
                 let cov_px = (cov * inv_s).min(1.0);
@@ -723,6 +736,35 @@ fn render_tile(
     shade_tile(
         p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k, cancel,
     )
+}
+
+/// A rate of change per pixel along a row, with its reciprocal (or none when flat).
+#[derive(Clone, Copy)]
+struct Slope {
+    inv: Option<f32>,
+}
+
+impl Slope {
+    #[inline]
+    fn new(slope: f32) -> Slope {
+        Slope {
+            inv: (slope.abs() >= 1e-9).then(|| 1.0 / slope),
+        }
+    }
+
+    /// The x (pixels from the tile's left edge, as a real number) where `c0 + x·slope` lies
+    /// in `[lo, hi]`: an empty interval (start > end) when nowhere, all of ℝ when flat inside.
+    #[inline]
+    fn span(self, c0: f32, lo: f32, hi: f32) -> (f32, f32) {
+        match self.inv {
+            Some(inv) => {
+                let (t0, t1) = ((lo - c0) * inv, (hi - c0) * inv);
+                (t0.min(t1), t0.max(t1))
+            }
+            None if c0 >= lo && c0 <= hi => (f32::NEG_INFINITY, f32::INFINITY),
+            None => (f32::INFINITY, f32::NEG_INFINITY),
+        }
+    }
 }
 
 /// Shades a rasterized tile front to back.

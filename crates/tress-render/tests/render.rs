@@ -297,7 +297,8 @@ fn preview_refines_and_cancel_stops() {
         sizes.push((img.width, step.index, step.last));
     })
     .unwrap();
-    assert_eq!(sizes, vec![(32, 0, false), (64, 1, false), (128, 2, true)]);
+    // Quarter size, full size at one sample, then the settings' two samples.
+    assert_eq!(sizes, vec![(32, 0, false), (128, 1, false), (128, 2, true)]);
     assert_eq!(last.width, 128);
     // The final preview image equals a plain render with the same settings.
     let full = render_with(&s, &hair, &m, 128, 2, 0);
