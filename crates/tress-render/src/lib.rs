@@ -513,17 +513,10 @@ impl PreviewSession {
                     k: if s <= 1 { 8 } else { q.k },
                     ..q
                 };
-                let img = render::render_view(
-                    &p,
-                    w,
-                    h,
-                    s,
-                    &ql,
-                    settings.seed,
-                    &|_| {},
-                    (0.0, 1.0),
-                    cancel,
-                )?;
+                // Below full size, one strand in as many as the size is divided by.
+                let stride = (settings.width / w.max(1)).clamp(1, 4);
+                let img =
+                    render::render_view(&p, w, h, s, &ql, stride, &|_| {}, (0.0, 1.0), cancel)?;
                 on_image(
                     &img,
                     PreviewStep {

@@ -361,7 +361,7 @@ pub(crate) fn render_view(
     height: u32,
     samples: u32,
     q: &Quality,
-    _seed: u64,
+    strand_stride: u32,
     progress: &(dyn Fn(f32) + Sync),
     progress_span: (f32, f32),
     cancel: &AtomicBool,
@@ -376,11 +376,20 @@ pub(crate) fn render_view(
     let nseg = hair.segment_count();
     let mut ph = crate::timing::Phases::start();
 
+    // A coarse preview draws one strand in `strand_stride` (picked by a hash, so no pattern
+    // of the groom's order shows), that many times as wide: the covered fraction of a pixel,
+    // and so its opacity, stays about the same for a fraction of the work (stochastic
+    // simplification of aggregate detail, Cook et al. 2007).
+    let stride = strand_stride.max(1);
+    let widen = stride as f32;
     // Project every segment (order preserving, so binning below is deterministic).
     let segs: Vec<Option<ScreenSeg>> = (0..nseg)
         .into_par_iter()
         .with_min_len(4096)
         .map(|s| {
+            if stride > 1 && !strand_hash(hair.prep.seg_strand[s]).is_multiple_of(stride) {
+                return None;
+            }
             let (p0, p1, r0, r1) = hair.segment_world(s);
             let (a, za) = view.project(p0);
             let (b, zb) = view.project(p1);
@@ -392,8 +401,8 @@ pub(crate) fn render_view(
                 b,
                 za,
                 zb,
-                wa: r0 * view.f / za,
-                wb: r1 * view.f / zb,
+                wa: r0 * widen * view.f / za,
+                wb: r1 * widen * view.f / zb,
             })
         })
         .collect();
@@ -491,6 +500,15 @@ pub(crate) fn render_view(
     });
     ph.mark("assemble");
     Ok(aovs)
+}
+
+/// A well-mixed hash of a strand index (for picking strands without following their order).
+#[inline]
+fn strand_hash(strand: u32) -> u32 {
+    let mut x = strand.wrapping_mul(0x9e37_79b1);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x85eb_ca6b);
+    x ^ (x >> 13)
 }
 
 /// One chunk's binned segments, sorted by tile (a copy of each screen segment, so a tile
@@ -622,6 +640,8 @@ fn render_tile(
     }
 
     let (fx0, fy0) = (x0 as f32, y0 as f32);
+    // Per sample, u and the signed axis distance at the left edge of the current row.
+    let mut row0: Vec<(f32, f32)> = Vec::with_capacity(pattern.len());
     for &(s, ref g) in bins.iter().flat_map(|b| b.of(tile)) {
         let d = g.b - g.a;
         let l2 = d.length_squared();
@@ -633,8 +653,8 @@ fn render_tile(
         let reach = g.wa.max(g.wb) + 0.5;
         // Per pixel step along a row: u grows by d.x / l², the signed distance to the axis
         // by −d.y / l; a sample covers the ribbon only where |distance| < `band`.
-        let du_dx = Slope::new(d.x * inv_l2);
-        let dsd_dx = Slope::new(-d.y * inv_l);
+        let (du_dx, dsd_dx) = (d.x * inv_l2, -d.y * inv_l);
+        let (du, dsd) = (Slope::new(du_dx), Slope::new(dsd_dx));
         let band = reach + 1e-3;
         // Pixel p covers [p, p + 1): only pixels within `reach` of the segment's box count.
         let lo = g.a.min(g.b) - Vec2::splat(reach);
@@ -644,17 +664,22 @@ fn render_tile(
         for py in ry0 as isize..=ry1 {
             let py = py as usize;
             let yc = fy0 + py as f32;
-            // The pixels of this row a sample of which can fall on the ribbon: along the row
-            // the sample's u and its signed distance to the axis are linear in x, so each
-            // bound is an interval, and no pixel outside their union can be covered. The
-            // parameter slack and the one pixel margin absorb rounding (pixels inside still
-            // run the exact test below).
+            // Along a row a sample's u and its signed distance to the axis are linear in the
+            // pixel index: u = u0 + x du, sd = sd0 + x dsd, the same expressions the coverage
+            // below evaluates. Each bound is then an interval of x, and the pixels of the row
+            // that can be covered are the integers in the union over the samples. The slack
+            // in u (relative to the magnitudes, which set the rounding) and in the distance
+            // keeps every pixel the exact test would accept.
+            row0.clear();
             let (mut x_lo, mut x_hi) = (f32::INFINITY, f32::NEG_INFINITY);
             for off in pattern {
                 let v0 = Vec2::new(fx0 + off.x - g.a.x, yc + off.y - g.a.y);
-                let (ua, ub) = du_dx.span(v0.dot(d) * inv_l2, -1e-4, 1.0 + 1e-4);
+                let u0 = v0.dot(d) * inv_l2;
                 let sd0 = (d.x * v0.y - d.y * v0.x) * inv_l;
-                let (sa, sb) = dsd_dx.span(sd0, -band, band);
+                row0.push((u0, sd0));
+                let su = 1e-4 * (1.0 + u0.abs() + tw as f32 * du_dx.abs());
+                let (ua, ub) = du.span(u0, -su, 1.0 + su);
+                let (sa, sb) = dsd.span(sd0, -band, band);
                 let (a, b) = (ua.max(sa), ub.min(sb));
                 if a <= b {
                     x_lo = x_lo.min(a);
@@ -664,25 +689,24 @@ fn render_tile(
             if x_lo > x_hi {
                 continue;
             }
-            let rx0 = ffloor(x_lo.max(-1.0)) - 1.0;
-            let rx1 = ffloor(x_hi.min(tw as f32)) + 1.0;
-            let (rx0, rx1) = (rx0.max(0.0), rx1.min(tw as f32 - 1.0));
+            // ceil(x_lo) and floor(x_hi), a thousandth of a pixel wider.
+            let rx0 = (-ffloor(-(x_lo.max(-1.0) - 1e-3))).max(0.0);
+            let rx1 = ffloor(x_hi.min(tw as f32) + 1e-3).min(tw as f32 - 1.0);
             if rx1 < rx0 {
                 continue;
             }
             for px in rx0 as usize..=rx1 as usize {
-                let base = Vec2::new(fx0 + px as f32, yc);
+                let x = px as f32;
                 let mut cov = 0.0f32;
                 let mut u_acc = 0.0f32;
                 let mut h_acc = 0.0f32;
                 let mut spread = 0.0f32;
-                for off in pattern {
-                    let v = base + *off - g.a;
-                    let u = v.dot(d) * inv_l2;
+                for &(u0, sd0) in &row0 {
+                    let u = u0 + x * du_dx;
                     if !(0.0..1.0).contains(&u) {
                         continue;
                     }
-                    let sd = (d.x * v.y - d.y * v.x) * inv_l;
+                    let sd = sd0 + x * dsd_dx;
                     let hw = g.wa + (g.wb - g.wa) * u;
                     // A one pixel wide box filter across the ribbon, analytically.
                     let lo = (sd - 0.5).max(-hw);
@@ -934,7 +958,7 @@ pub(crate) fn render_full(
         settings.height,
         settings.samples,
         &q,
-        settings.seed,
+        1,
         progress,
         (0.15, 1.0),
         cancel,

@@ -318,6 +318,55 @@ fn preview_refines_and_cancel_stops() {
     assert!(matches!(r, Err(RenderError::Cancelled)));
 }
 
+/// The quarter-size preview draws one strand in four, four times as wide: its coverage must
+/// stay that of the plain quarter-size render of every strand, and its brightness close to
+/// the full-size image it stands in for.
+#[test]
+fn coarse_preview_keeps_the_coverage_of_every_strand() {
+    let (hair, head) = small_groom(4000);
+    let s = scene(&hair, head);
+    let m = example("brunette.json");
+    let settings = RenderSettings {
+        width: 256,
+        height: 256,
+        samples: 1,
+        ..Default::default()
+    };
+    let mut images = Vec::new();
+    render_preview(
+        &s,
+        &hair,
+        &m,
+        &settings,
+        &AtomicBool::new(false),
+        &mut |img, _| {
+            images.push(img.clone());
+        },
+    )
+    .unwrap();
+    assert_eq!(images.len(), 2);
+    let mean = |v: &[f32]| v.iter().sum::<f32>() / v.len() as f32;
+    let mean_lum = |a: &tress_render::Aovs| {
+        a.beauty.iter().map(|&c| lum(c)).sum::<f32>() / a.beauty.len() as f32
+    };
+    let coarse = &images[0];
+    let every_strand = render_with(&s, &hair, &m, 64, 1, 0);
+    let (a_coarse, a_all) = (mean(&coarse.alpha), mean(&every_strand.alpha));
+    assert!(
+        a_all > 0.05,
+        "the groom covers too little of the image: {a_all}"
+    );
+    assert!(
+        (a_coarse - a_all).abs() <= 0.03 * a_all,
+        "coarse coverage {a_coarse} vs every strand {a_all}"
+    );
+    let (l_coarse, l_full) = (mean_lum(coarse), mean_lum(&images[1]));
+    assert!(
+        (l_coarse - l_full).abs() <= 0.25 * l_full,
+        "coarse brightness {l_coarse} vs full size {l_full}"
+    );
+}
+
 #[test]
 fn progress_reaches_one_and_bad_settings_are_refused() {
     let (hair, head) = small_groom(500);

@@ -630,6 +630,9 @@ struct BackForward {
     a_f: Vec3A,
     /// β̄_f², clamped at 0.
     beta_f2: Vec3A,
+    /// ln ā_f (−1e30 where ā_f ≈ 0), kept only in a per-inclination table (`None` computes
+    /// the power from ā_f).
+    ln_a_f: Option<Vec3A>,
     /// Δ_b + α_Back (radians).
     back_center: Vec3A,
     /// σ_b² (radians²), before the artist's width.
@@ -661,6 +664,7 @@ impl BackForward {
         BackForward {
             a_f: t.a_f.max(Vec3A::ZERO),
             beta_f2: t.beta_f2.max(Vec3A::ZERO),
+            ln_a_f: None,
             back_center: t.delta_b + Vec3A::splat(back_shift),
             var_b,
             back_weight: back * t.big_a_b,
@@ -677,6 +681,10 @@ impl BackForward {
         BackForward {
             a_f: l(self.a_f, next.a_f),
             beta_f2: l(self.beta_f2, next.beta_f2),
+            ln_a_f: match (self.ln_a_f, next.ln_a_f) {
+                (Some(a), Some(b)) => Some(l(a, b)),
+                _ => None,
+            },
             back_center: l(self.back_center, next.back_center),
             var_b: l(self.var_b, next.var_b),
             back_weight: l(self.back_weight, next.back_weight),
@@ -765,7 +773,9 @@ impl DualAfc {
         let rows: Vec<BackForward> = (0..TABLE_SIZE)
             .map(|k| {
                 let t = self.attenuations_at_row(k);
-                BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust))
+                let mut row = BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust));
+                row.ln_a_f = Some(crate::lanes::ln_positive3(row.a_f));
+                row
             })
             .collect();
         self.per_theta = Some(rows.into());
@@ -833,7 +843,7 @@ impl DualAfc {
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
         hair_count(n, self.d_f, || {
             let b = self.back_forward(theta_i, Some(&self.adjust));
-            (b.a_f, b.beta_f2)
+            (b.a_f, b.beta_f2, b.ln_a_f)
         })
     }
 
@@ -870,7 +880,7 @@ impl DualAfc {
     pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, strand: u32, n: f32) -> DualSample {
         let a = PairAngles::of(wo, wi);
         let bf = self.back_forward(a.theta_i, Some(&self.adjust));
-        let fs = hair_count(n, self.d_f, || (bf.a_f, bf.beta_f2));
+        let fs = hair_count(n, self.d_f, || (bf.a_f, bf.beta_f2, bf.ln_a_f));
         self.eval_pair(&a, strand, &fs, Some(&self.adjust), Some(bf))
     }
 
@@ -980,14 +990,19 @@ fn with_back_terms(mut t: Terms, d_b: f32) -> Terms {
 const LN_MIN_THROUGH: f32 = -69.0;
 
 #[inline]
-/// `forward` gives the clamped ā_f and β̄_f² at θ_i (asked for only when there is hair).
-fn hair_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> ForwardScatter {
+/// `forward` gives the clamped ā_f and β̄_f² at θ_i and, when tabulated, ln ā_f (asked for
+/// only when there is hair).
+fn hair_count(
+    n: f32,
+    d_f: f32,
+    forward: impl FnOnce() -> (Vec3A, Vec3A, Option<Vec3A>),
+) -> ForwardScatter {
     // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
     if n.is_nan() || n <= 0.0 {
         return ForwardScatter::none();
     }
     let n = n.min(1e6);
-    let (af, beta_f2) = forward();
+    let (af, beta_f2, ln_af) = forward();
     let sigma_f2 = (beta_f2 * n).into();
     if n < 1.0 {
         ForwardScatter {
@@ -998,8 +1013,12 @@ fn hair_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> For
     } else {
         // d_f ā_f^n in one vector power (whole and fractional counts alike, so T_f is smooth
         // in n).
+        let power = match ln_af {
+            Some(ln) => crate::lanes::exp_times3(ln, n, LN_MIN_THROUGH),
+            None => crate::lanes::pow3(af, n, LN_MIN_THROUGH),
+        };
         ForwardScatter {
-            t_f: (crate::lanes::pow3(af, n, LN_MIN_THROUGH) * d_f).into(),
+            t_f: (power * d_f).into(),
             sigma_f2,
             delta: 0.0,
         }
@@ -1425,7 +1444,7 @@ impl PhysicalDual {
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
         hair_count(n, self.d_f, || {
             let t = self.attenuations(theta_i);
-            (t.a_f.max(Vec3A::ZERO), t.beta_f2.max(Vec3A::ZERO))
+            (t.a_f.max(Vec3A::ZERO), t.beta_f2.max(Vec3A::ZERO), None)
         })
     }
 
