@@ -1,5 +1,6 @@
 //! Evaluates the benchmark's varying graph N times (default 100 000): a fixed workload for
-//! instruction counting (`valgrind --tool=callgrind`), independent of machine load.
+//! instruction counting (`valgrind --tool=callgrind`), independent of machine load:
+//! `cargo run --release -p tress-graph --example profile_material [N] [scratch|value|split]`.
 
 use std::hint::black_box;
 use std::path::Path;
