@@ -577,36 +577,21 @@ fn bound_normalization_keeps_ten_times_intensities_from_blooming() {
 fn eval_hair_count_equals_forward_then_eval() {
     let cache = TableCache::new();
     let m = auburn();
-    let d = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache);
-    for (k, (wo, wi)) in random_pairs(500, 21).into_iter().enumerate() {
-        // The inclination exactly as the pair's angles compute it.
-        let th = PairAngles::of(wo, wi).theta_i;
-        for n in [0.0f32, 0.25, 1.0, 2.0, 3.7, 12.0] {
-            let fs = d.forward_from_hair_count(th, n);
-            assert_eq!(
-                d.eval_hair_count(wo, wi, k as u32, n),
-                d.eval(wo, wi, k as u32, &fs),
-                "pair {k} n {n}"
-            );
-        }
-    }
-}
-
-#[test]
-fn tabulated_eval_hair_count_equals_forward_then_eval() {
-    let cache = TableCache::new();
-    let m = auburn();
-    let d = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache).tabulated();
-    assert!(d.is_tabulated());
-    for (k, (wo, wi)) in random_pairs(500, 22).into_iter().enumerate() {
-        let th = PairAngles::of(wo, wi).theta_i;
-        for n in [0.0f32, 0.25, 1.0, 2.0, 3.7, 12.0] {
-            let fs = d.forward_from_hair_count(th, n);
-            assert_eq!(
-                d.eval_hair_count(wo, wi, k as u32, n),
-                d.eval(wo, wi, k as u32, &fs),
-                "pair {k} n {n}"
-            );
+    let per_point = DualAfc::new(&m.single, &m.multiple.expect("multiple"), &cache);
+    let tabulated = per_point.clone().tabulated();
+    assert!(!per_point.is_tabulated() && tabulated.is_tabulated());
+    for (name, d) in [("per point", &per_point), ("tabulated", &tabulated)] {
+        for (k, (wo, wi)) in random_pairs(500, 21).into_iter().enumerate() {
+            // The inclination exactly as the pair's angles compute it.
+            let th = PairAngles::of(wo, wi).theta_i;
+            for n in [0.0f32, 0.25, 1.0, 2.0, 3.7, 12.0] {
+                let fs = d.forward_from_hair_count(th, n);
+                assert_eq!(
+                    d.eval_hair_count(wo, wi, k as u32, n),
+                    d.eval(wo, wi, k as u32, &fs),
+                    "{name}: pair {k} n {n}"
+                );
+            }
         }
     }
 }
