@@ -765,14 +765,14 @@ impl DualAfc {
     }
 
     /// This material with its θ_i-dependent terms tabulated at the [`TABLE_SIZE`] table
-    /// inclinations (about 8 µs): worth it for a material that shades many points, such as a
+    /// inclinations (a few microseconds): worth it for a material that shades many points, such as a
     /// constant material over a whole image, not for one prepared per point. Each evaluation
     /// then interpolates the final per-channel factors instead of combining the moments and
     /// running the A_b / Δ_b / σ_b formulas; the two agree to the interpolation error.
     pub fn tabulated(mut self) -> Self {
         let rows: Vec<BackForward> = (0..TABLE_SIZE)
             .map(|k| {
-                let t = self.attenuations_at_row(k);
+                let t = self.attenuations_of(self.tables.longitudinal[k]);
                 let mut row = BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust));
                 row.ln_a_f = Some(crate::lanes::ln_positive3(row.a_f));
                 row
@@ -785,14 +785,6 @@ impl DualAfc {
     /// Whether [`DualAfc::tabulated`] made this material.
     pub fn is_tabulated(&self) -> bool {
         self.per_theta.is_some()
-    }
-
-    /// [`DualAfc::attenuations`] exactly at table entry `k`.
-    fn attenuations_at_row(&self, k: usize) -> Terms {
-        let [l0, l1, l2] = self.tables.longitudinal[k];
-        let m = |c: &[Vec3A; 3]| c[0] * l0 + c[1] * l1 + c[2] * l2;
-        let [b, f, bs, fs, bv, fv] = &self.coef;
-        from_moments([m(b), m(f), m(bs), m(fs), m(bv), m(fv)], self.normalization)
     }
 
     /// The factors of the back and forward scattering parts at θ_i: interpolated from the
@@ -825,7 +817,12 @@ impl DualAfc {
     /// the A_b / Δ_b / σ_b formulas.
     #[inline]
     fn attenuations(&self, theta_i: f32) -> Terms {
-        let [l0, l1, l2] = self.tables.longitudinal_at(theta_i);
+        self.attenuations_of(self.tables.longitudinal_at(theta_i))
+    }
+
+    /// [`DualAfc::attenuations`] from the longitudinal integrals `L_X` of R, TT, TRT.
+    #[inline]
+    fn attenuations_of(&self, [l0, l1, l2]: [f32; 3]) -> Terms {
         let m = |c: &[Vec3A; 3]| c[0] * l0 + c[1] * l1 + c[2] * l2;
         let [b, f, bs, fs, bv, fv] = &self.coef;
         from_moments([m(b), m(f), m(bs), m(fs), m(bv), m(fv)], self.normalization)
