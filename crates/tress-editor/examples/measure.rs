@@ -2,7 +2,7 @@
 //! - the UI frame time (building the whole editor UI in a headless egui context) while the
 //!   preview renders in the background, worst and mean;
 //! - the latency from an edit to the first coarse preview image, to the first full-size one
-//!   and to the final one;
+//!   and to the final one; the same for a camera orbit, which keeps nothing;
 //! - the same first-image latency for an edit made while the previous preview still refines
 //!   (the stale render has to stop first).
 //!
@@ -75,6 +75,35 @@ fn main() {
         first.len(),
         s = settings.size,
     );
+
+    // 1b. An orbit of the camera (the lights turn with it): nothing kept applies, the
+    // shadow maps are built again and every level is rasterized.
+    let (mut first, mut full, mut last) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..6 {
+        let mut turned = settings.clone();
+        turned.orbit_deg = settings.orbit_deg + 10.0 * (k + 1) as f32;
+        w.request(&doc, base.clone(), &turned);
+        let (f, s, l) = wait_final(&mut w, Duration::from_secs(60));
+        first.push(f);
+        full.push(s);
+        last.push(l);
+    }
+    first.sort_by(f64::total_cmp);
+    full.sort_by(f64::total_cmp);
+    last.sort_by(f64::total_cmp);
+    println!(
+        "orbit → first coarse image: median {:.1} ms, worst {:.1} ms; → first {s}² image: median {:.1} ms, worst {:.1} ms; → final {s}² image: median {:.1} ms, worst {:.1} ms ({} orbits)",
+        first[first.len() / 2],
+        first[first.len() - 1],
+        full[full.len() / 2],
+        full[full.len() - 1],
+        last[last.len() / 2],
+        last[last.len() - 1],
+        first.len(),
+        s = settings.size,
+    );
+    w.request(&doc, base.clone(), &settings);
+    wait_final(&mut w, Duration::from_secs(60));
 
     // 2. An edit while the previous preview is still refining: the stale render must stop
     // promptly, so the new coarse image is not late.

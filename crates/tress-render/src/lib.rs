@@ -412,13 +412,31 @@ pub fn render_preview(
     PreviewSession::new().render(scene, hair, material, settings, cancel, on_image)
 }
 
-/// Progressive previews that keep the prepared strands and the deep opacity maps from one
-/// render to the next while the strands, the lights and the shadow map quality stay the same
-/// (they do not depend on the material or the camera): after a material edit only the
-/// shading is redone. The images are bit for bit those of [`render_preview`].
+/// Progressive previews that keep what a material edit does not change from one render to
+/// the next: the prepared strands and the deep opacity maps while the strands, the lights and
+/// the shadow map quality stay the same (they do not depend on the material or the camera),
+/// and, per preview level, the view's shading inputs while the camera also stays (every
+/// visible fragment's point, weight, fiber frame and lights: a deep framebuffer). After a
+/// material edit only the material is evaluated. The images are bit for bit those of
+/// [`render_preview`].
 #[derive(Default)]
 pub struct PreviewSession {
     cached: Option<CachedShadows>,
+    /// The shading inputs of the levels of the last preview (all made with `cached`).
+    views: Vec<KeptView>,
+}
+
+/// Most memory the kept views of a [`PreviewSession`] may hold, bytes (a 256² preview's
+/// levels hold tens of megabytes; a view that would pass the budget is not kept).
+const KEPT_VIEW_BYTES: usize = 768 << 20;
+
+/// One preview level's shading inputs and the view they were gathered for.
+struct KeptView {
+    camera: Camera,
+    level: (u32, u32, u32),
+    k: usize,
+    stride: u32,
+    points: render::ViewPoints,
 }
 
 /// The shadows of one preview and the inputs they were built from.
@@ -464,14 +482,21 @@ impl PreviewSession {
             .is_some_and(|c| c.matches(scene, hair, &q))
     }
 
-    /// Forgets the kept shadow maps (they are rebuilt by the next render).
+    /// Forgets the kept shadow maps and views (they are rebuilt by the next render).
     pub fn clear(&mut self) {
         self.cached = None;
+        self.views.clear();
+    }
+
+    /// Memory held by the kept views, bytes.
+    pub fn kept_view_bytes(&self) -> usize {
+        self.views.iter().map(|v| v.points.bytes()).sum()
     }
 
     /// Renders a progressive preview like [`render_preview`], building the hair preparation
     /// and shadow maps only when the strands, lights or shadow quality changed since the last
-    /// call. A cancelled render keeps nothing half built.
+    /// call, and rasterizing a level only when the camera also changed (or the level is new).
+    /// A cancelled render keeps nothing half built.
     pub fn render(
         &mut self,
         scene: &Scene,
@@ -484,15 +509,13 @@ impl PreviewSession {
         check_inputs(scene, hair, settings)?;
         let levels = preview_levels(settings);
         let q = render::Quality::for_settings(settings);
+        let PreviewSession { cached, views } = self;
         with_threads(settings.threads, || {
-            if !self
-                .cached
-                .as_ref()
-                .is_some_and(|c| c.matches(scene, hair, &q))
-            {
-                self.cached = None;
+            if !cached.as_ref().is_some_and(|c| c.matches(scene, hair, &q)) {
+                *cached = None;
+                views.clear();
                 let shadows = render::Shadows::build(scene, hair, &q, cancel)?;
-                self.cached = Some(CachedShadows {
+                *cached = Some(CachedShadows {
                     points: hair.points.clone(),
                     radii: hair.radii.clone(),
                     offsets: hair.offsets.clone(),
@@ -503,10 +526,12 @@ impl PreviewSession {
                     shadows,
                 });
             }
-            let Some(cached) = &self.cached else {
+            let Some(cached) = cached.as_ref() else {
                 return Err(RenderError::Cancelled);
             };
             let p = render::Prepared::new(scene, hair, material, table_cache(), &cached.shadows);
+            // Views of another camera or of levels this preview does not have go.
+            views.retain(|v| v.camera == scene.camera && levels.contains(&v.level));
             let mut last = None;
             for (index, &(w, h, s)) in levels.iter().enumerate() {
                 let ql = render::Quality {
@@ -515,8 +540,39 @@ impl PreviewSession {
                 };
                 // Below full size, one strand in as many as the size is divided by.
                 let stride = (settings.width / w.max(1)).clamp(1, 4);
-                let img =
-                    render::render_view(&p, w, h, s, &ql, stride, &|_| {}, (0.0, 1.0), cancel)?;
+                let kept = views
+                    .iter()
+                    .find(|v| v.level == (w, h, s) && v.k == ql.k && v.stride == stride);
+                let img = match kept {
+                    Some(v) => render::shade_view(&p, &v.points, cancel)?,
+                    None => {
+                        let (img, points) = render::render_view(
+                            &p,
+                            w,
+                            h,
+                            s,
+                            &ql,
+                            stride,
+                            &|_| {},
+                            (0.0, 1.0),
+                            cancel,
+                            true,
+                        )?;
+                        let held: usize = views.iter().map(|v| v.points.bytes()).sum();
+                        if let Some(points) = points {
+                            if held + points.bytes() <= KEPT_VIEW_BYTES {
+                                views.push(KeptView {
+                                    camera: scene.camera,
+                                    level: (w, h, s),
+                                    k: ql.k,
+                                    stride,
+                                    points,
+                                });
+                            }
+                        }
+                        img
+                    }
+                };
                 on_image(
                     &img,
                     PreviewStep {

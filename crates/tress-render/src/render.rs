@@ -61,12 +61,32 @@ pub(crate) struct Shading<'a> {
     physical: bool,
 }
 
-/// Per light, what reaches a shading point.
+/// Per light, what reaches a shading point, with the light's direction in the fiber frame.
 #[derive(Clone, Copy)]
 struct LightAt {
-    wi: Vec3,
+    /// Toward the light, in the fiber frame (x along the tangent).
+    wi_fiber: Vec3,
     irradiance: Rgb,
+    /// Hairs in front of the point toward the light.
     n: f32,
+}
+
+/// The fiber frame of a hair point seen from `wo`: x along the tangent, z the view
+/// direction's part normal to it, y completing the right-handed frame.
+#[inline]
+fn fiber_frame(tangent: Vec3, wo: Vec3) -> [Vec3; 3] {
+    let x = tangent;
+    let z = (wo - x * wo.dot(x))
+        .try_normalize()
+        .unwrap_or_else(|| x.any_orthonormal_vector());
+    let y = z.cross(x);
+    [x, y, z]
+}
+
+/// `v` (world) in the frame `f`.
+#[inline]
+fn to_frame(f: &[Vec3; 3], v: Vec3) -> Vec3 {
+    Vec3::new(v.dot(f[0]), v.dot(f[1]), v.dot(f[2]))
 }
 
 impl<'a> Shading<'a> {
@@ -92,15 +112,14 @@ impl<'a> Shading<'a> {
         self.material.scratch()
     }
 
-    /// Radiance toward `wo` (world) of the hair point, summed over the lights, per lobe.
-    /// `scratch` comes from [`Shading::scratch`]: a varying material is evaluated in it.
-    #[allow(clippy::too_many_arguments)]
+    /// Radiance toward `wo_fiber` (the view direction in the fiber frame) of the hair point,
+    /// summed over the lights, per lobe. `scratch` comes from [`Shading::scratch`]: a varying
+    /// material is evaluated in it.
     fn shade(
         &self,
         scratch: &mut MaterialScratch,
         ctx: &ShadingContext,
-        tangent: Vec3,
-        wo: Vec3,
+        wo_l: Vec3,
         h: f32,
         h_half: f32,
         lights: &[LightAt],
@@ -113,21 +132,13 @@ impl<'a> Shading<'a> {
                 &owned
             }
         };
-        // Fiber frame: x along the tangent, z the view direction's part normal to it.
-        let x = tangent;
-        let wo_x = wo.dot(x);
-        let z = (wo - x * wo_x)
-            .try_normalize()
-            .unwrap_or_else(|| x.any_orthonormal_vector());
-        let y = z.cross(x);
-        let wo_l = Vec3::new(wo_x, wo.dot(y), wo.dot(z));
         let multiple = shader.has_multiple();
         let mut out = ShadeSample::default();
         for l in lights {
             if l.irradiance.max_element() <= 0.0 {
                 continue;
             }
-            let wi_l = Vec3::new(l.wi.dot(x), l.wi.dot(y), l.wi.dot(z));
+            let wi_l = l.wi_fiber;
             let s = if self.physical && h_half > 0.05 {
                 let theta_i = wi_l.x.clamp(-1.0, 1.0).asin();
                 let fs = shader.forward_from_hair_count(theta_i, l.n);
@@ -353,7 +364,28 @@ fn sample_pattern(n: u32) -> Vec<Vec2> {
         .collect()
 }
 
-/// Renders the prepared scene at one resolution.
+/// The shading inputs of a whole view ([`TilePoints`] per tile): what [`shade_view`] needs to
+/// render the view again with another material.
+pub(crate) struct ViewPoints {
+    width: u32,
+    height: u32,
+    /// Per tile, in tile order (row-major).
+    tiles: Vec<TilePoints>,
+}
+
+impl ViewPoints {
+    /// Memory held, bytes.
+    pub fn bytes(&self) -> usize {
+        self.tiles.iter().map(TilePoints::bytes).sum()
+    }
+}
+
+/// Edge of a square tile, pixels: smaller tiles duplicate more segments across bins.
+const TILE: usize = 32;
+
+/// Renders the prepared scene at one resolution; with `keep`, also returns the view's
+/// material-independent shading inputs, from which [`shade_view`] renders it again with
+/// another material.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render_view(
     p: &Prepared,
@@ -365,7 +397,8 @@ pub(crate) fn render_view(
     progress: &(dyn Fn(f32) + Sync),
     progress_span: (f32, f32),
     cancel: &AtomicBool,
-) -> Result<Aovs, RenderError> {
+    keep: bool,
+) -> Result<(Aovs, Option<ViewPoints>), RenderError> {
     let (w, h) = (width as usize, height as usize);
     let view = View::new(p.scene, width, height);
     let near = 1e-3 * (p.scene.camera.target - p.scene.camera.eye).length();
@@ -411,8 +444,7 @@ pub(crate) fn render_view(
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    // Tile edge in pixels: smaller tiles duplicate more segments across bins.
-    let tile: usize = 32;
+    let tile = TILE;
     let tiles_x = w.div_ceil(tile);
     let tiles_y = h.div_ceil(tile);
     let ntiles = tiles_x * tiles_y;
@@ -460,7 +492,7 @@ pub(crate) fn render_view(
 
     let pattern = sample_pattern(samples);
     let done = AtomicUsize::new(0);
-    let rendered: Vec<Option<TileOut>> = order
+    let rendered: Vec<Option<(TileOut, Option<TilePoints>)>> = order
         .par_iter()
         .with_max_len(1)
         .map(|&t| {
@@ -472,34 +504,99 @@ pub(crate) fn render_view(
             let y0 = ty * tile;
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
-            let out = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q, cancel)?;
+            let points = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q, cancel)?;
+            let out = shade_points(p, &points, cancel)?;
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
             );
-            Some(out)
+            Some((
+                out,
+                keep.then(|| {
+                    let mut points = points;
+                    points.shrink_to_fit();
+                    points
+                }),
+            ))
         })
         .collect();
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
-    let rendered: Vec<TileOut> = rendered
+    let rendered: Vec<(TileOut, Option<TilePoints>)> = rendered
         .into_iter()
         .collect::<Option<_>>()
         .ok_or(RenderError::Cancelled)?;
-    // Where each tile's output sits in `rendered`.
-    let mut slot = vec![0usize; ntiles];
-    for (i, &t) in order.iter().enumerate() {
-        slot[t] = i;
-    }
     ph.mark("tiles");
-    let aovs = Aovs::assemble(width, height, p.scene.background, |x, y| {
-        let t = (y / tile) * tiles_x + x / tile;
-        let tw = tile.min(w - (t % tiles_x) * tile);
-        &rendered[slot[t]].pixels[(y % tile) * tw + x % tile]
+    // Back into tile order.
+    let mut tiles: Vec<Option<(TileOut, Option<TilePoints>)>> = (0..ntiles).map(|_| None).collect();
+    for (r, &t) in rendered.into_iter().zip(&order) {
+        tiles[t] = Some(r);
+    }
+    let (outs, points): (Vec<TileOut>, Vec<Option<TilePoints>>) =
+        tiles.into_iter().flatten().unzip();
+    let aovs = assemble_tiles(width, height, p.scene.background, &outs);
+    ph.mark("assemble");
+    let kept = keep.then(|| ViewPoints {
+        width,
+        height,
+        tiles: points.into_iter().flatten().collect(),
     });
+    if let Some(v) = &kept {
+        ph.note(|| {
+            let n: usize = v.tiles.iter().map(|t| t.points.len()).sum();
+            format!(
+                "kept {width}x{height}x{samples}: {n} points, {:.1} MB",
+                v.bytes() as f64 / 1e6
+            )
+        });
+    }
+    Ok((aovs, kept))
+}
+
+/// Renders a view again from its kept shading inputs, with `p`'s material. `p` must hold the
+/// scene, strands and shadows the view was rendered with: only the material may differ. The
+/// image is bit for bit what [`render_view`] makes with that material.
+pub(crate) fn shade_view(
+    p: &Prepared,
+    v: &ViewPoints,
+    cancel: &AtomicBool,
+) -> Result<Aovs, RenderError> {
+    let mut ph = crate::timing::Phases::start();
+    // Most points first, so the last tile to finish is a small one.
+    let mut order: Vec<usize> = (0..v.tiles.len()).collect();
+    order.sort_by_key(|&t| std::cmp::Reverse(v.tiles[t].points.len()));
+    let shaded: Vec<Option<TileOut>> = order
+        .par_iter()
+        .with_max_len(1)
+        .map(|&t| shade_points(p, &v.tiles[t], cancel))
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return Err(RenderError::Cancelled);
+    }
+    let mut outs: Vec<Option<TileOut>> = (0..v.tiles.len()).map(|_| None).collect();
+    for (o, &t) in shaded.into_iter().zip(&order) {
+        outs[t] = o;
+    }
+    let outs: Vec<TileOut> = outs
+        .into_iter()
+        .collect::<Option<_>>()
+        .ok_or(RenderError::Cancelled)?;
+    ph.mark("shade");
+    let aovs = assemble_tiles(v.width, v.height, p.scene.background, &outs);
     ph.mark("assemble");
     Ok(aovs)
+}
+
+/// The AOV images of a view from its tiles' pixels (tiles in row-major tile order).
+fn assemble_tiles(width: u32, height: u32, background: Rgb, outs: &[TileOut]) -> Aovs {
+    let (w, tile) = (width as usize, TILE);
+    let tiles_x = w.div_ceil(tile);
+    Aovs::assemble(width, height, background, |x, y| {
+        let t = (y / tile) * tiles_x + x / tile;
+        let tw = tile.min(w - (t % tiles_x) * tile);
+        &outs[t].pixels[(y % tile) * tw + x % tile]
+    })
 }
 
 /// A well-mixed hash of a strand index (for picking strands without following their order).
@@ -580,7 +677,7 @@ fn render_tile(
     pattern: &[Vec2],
     q: &Quality,
     cancel: &AtomicBool,
-) -> Option<TileOut> {
+) -> Option<TilePoints> {
     let k = q.k;
     let npx = tw * th;
     let mut frags = vec![EMPTY; npx * k];
@@ -757,7 +854,7 @@ fn render_tile(
     if cancel.load(Ordering::Relaxed) {
         return None;
     }
-    shade_tile(
+    gather_tile(
         p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k, cancel,
     )
 }
@@ -791,10 +888,60 @@ impl Slope {
     }
 }
 
-/// Shades a rasterized tile front to back.
+/// A hair fragment's shading inputs that do not depend on the material: the point, its
+/// view direction in the fiber frame and its weight in the pixel. Kept, with the lights at
+/// the point, they let a material edit re-shade a view without rasterizing it again (a deep
+/// framebuffer, as in Pixar's Lpics and Lightspeed relighting).
+#[derive(Clone, Copy)]
+struct ShadePoint {
+    ctx: ShadingContext,
+    wo_fiber: Vec3,
+    h: f32,
+    h_half: f32,
+    /// Transmittance in front times coverage: the fragment's share of the pixel.
+    weight: f32,
+}
+
+/// What a pixel composites besides the hair lobes.
+#[derive(Clone, Copy, Default)]
+struct PixelBase {
+    head: Rgb,
+    alpha: f32,
+    depth: f32,
+}
+
+/// One tile's material-independent shading inputs: the composited head, alpha and depth per
+/// pixel, and the pixels' hair fragments front to back with the lights at each.
+pub(crate) struct TilePoints {
+    /// Per pixel, everything but the hair lobes.
+    base: Vec<PixelBase>,
+    /// Per pixel, the end of its fragments in `points`.
+    ends: Vec<u32>,
+    points: Vec<ShadePoint>,
+    /// `lights_per_point` entries per point.
+    lights: Vec<LightAt>,
+}
+
+impl TilePoints {
+    /// Gives back the room reserved beyond the points gathered (before keeping them).
+    fn shrink_to_fit(&mut self) {
+        self.points.shrink_to_fit();
+        self.lights.shrink_to_fit();
+    }
+
+    fn bytes(&self) -> usize {
+        self.base.len() * std::mem::size_of::<PixelBase>()
+            + self.ends.len() * 4
+            + self.points.len() * std::mem::size_of::<ShadePoint>()
+            + self.lights.len() * std::mem::size_of::<LightAt>()
+    }
+}
+
+/// Composites a rasterized tile front to back into its shading inputs: the head is shaded
+/// here (it has no material), each visible hair fragment is located, lit and framed.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
-fn shade_tile(
+fn gather_tile(
     p: &Prepared,
     view: &View,
     frags: &[Frag],
@@ -804,88 +951,131 @@ fn shade_tile(
     heads: &[Option<HeadHit>],
     k: usize,
     cancel: &AtomicBool,
-) -> Option<TileOut> {
+) -> Option<TilePoints> {
     let npx = count.len();
-    let mut pixels = vec![PixelOut::default(); npx];
-    let mut lights = vec![
-        LightAt {
-            wi: Vec3::Z,
-            irradiance: Rgb::ZERO,
-            n: 0.0
-        };
-        p.scene.lights.len()
-    ];
-    let mut scratch = p.shading.scratch();
+    let nl = p.scene.lights.len();
+    // At most every kept fragment and each pixel's remainder is shaded; reserving that
+    // saves the copies of a growing vector.
+    let most = count.iter().map(|&c| c as usize).sum::<usize>() + npx;
+    let mut tp = TilePoints {
+        base: vec![PixelBase::default(); npx],
+        ends: vec![0; npx],
+        points: Vec::with_capacity(most),
+        lights: Vec::with_capacity(most * nl),
+    };
     for i in 0..npx {
-        // A tile's shading takes milliseconds: a stale preview should not wait for it.
+        // A tile takes milliseconds: a stale preview should not wait for it.
         if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
             return None;
         }
         let n = count[i] as usize;
-        if n == 0 {
-            continue;
-        }
-        let list = &frags[i * k..i * k + n];
-        let mut out = PixelOut {
-            depth: list[0].depth,
-            ..Default::default()
-        };
-        let mut trans = 1.0f32;
-        let rem = (rem_rep[i].seg != HEAD - 1).then(|| {
-            let mut f = rem_rep[i];
-            f.cov = 1.0 - rem_trans[i];
-            f
-        });
-        for f in list.iter().chain(rem.iter()) {
-            if trans < OPAQUE {
-                break;
-            }
-            let wgt = trans * f.cov;
-            if wgt < MIN_WEIGHT {
-                // Too faint to see: skip the shading, keep its coverage.
-                trans *= 1.0 - f.cov;
-                continue;
-            }
-            if f.seg == HEAD {
-                let (Some(e), Some(hh)) = (&p.scene.head, &heads[i]) else {
-                    continue;
-                };
-                out.head += shade_head(p, e, hh.pos) * wgt;
-            } else {
-                let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
-                for (li, (l, dom)) in p.scene.lights.iter().zip(p.doms).enumerate() {
-                    let inc = l.incident(pos);
-                    let vis = match &p.scene.head {
-                        Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
-                        None => 1.0,
-                    };
-                    lights[li] = LightAt {
-                        wi: inc.wi,
-                        irradiance: inc.irradiance * vis,
-                        n: if vis > 0.0 { dom.hair_count(pos) } else { 0.0 },
-                    };
+        if n > 0 {
+            let list = &frags[i * k..i * k + n];
+            let mut out = PixelBase {
+                depth: list[0].depth,
+                ..Default::default()
+            };
+            let mut trans = 1.0f32;
+            let rem = (rem_rep[i].seg != HEAD - 1).then(|| {
+                let mut f = rem_rep[i];
+                f.cov = 1.0 - rem_trans[i];
+                f
+            });
+            for f in list.iter().chain(rem.iter()) {
+                if trans < OPAQUE {
+                    break;
                 }
-                let ctx = ShadingContext {
-                    strand,
-                    t,
-                    root_uv: uv,
-                    position: pos,
-                };
-                let wo = (view.eye - pos).normalize_or(-view.fwd);
-                let s = p
-                    .shading
-                    .shade(&mut scratch, &ctx, tan, wo, f.h, f.h_half, &lights);
-                out.lobes.r += s.r * wgt;
-                out.lobes.tt += s.tt * wgt;
-                out.lobes.trt += s.trt * wgt;
-                out.lobes.glint += s.glint * wgt;
-                out.lobes.back += s.back * wgt;
-                out.lobes.forward += s.forward * wgt;
+                let weight = trans * f.cov;
+                if weight < MIN_WEIGHT {
+                    // Too faint to see: skip the shading, keep its coverage.
+                    trans *= 1.0 - f.cov;
+                    continue;
+                }
+                if f.seg == HEAD {
+                    let (Some(e), Some(hh)) = (&p.scene.head, &heads[i]) else {
+                        continue;
+                    };
+                    out.head += shade_head(p, e, hh.pos) * weight;
+                } else {
+                    let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
+                    let wo = (view.eye - pos).normalize_or(-view.fwd);
+                    let frame = fiber_frame(tan, wo);
+                    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
+                        let inc = l.incident(pos);
+                        let vis = match &p.scene.head {
+                            Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
+                            None => 1.0,
+                        };
+                        tp.lights.push(LightAt {
+                            wi_fiber: to_frame(&frame, inc.wi),
+                            irradiance: inc.irradiance * vis,
+                            n: if vis > 0.0 { dom.hair_count(pos) } else { 0.0 },
+                        });
+                    }
+                    tp.points.push(ShadePoint {
+                        ctx: ShadingContext {
+                            strand,
+                            t,
+                            root_uv: uv,
+                            position: pos,
+                        },
+                        wo_fiber: to_frame(&frame, wo),
+                        h: f.h,
+                        h_half: f.h_half,
+                        weight,
+                    });
+                }
+                trans *= 1.0 - f.cov;
             }
-            trans *= 1.0 - f.cov;
+            out.alpha = (1.0 - trans).clamp(0.0, 1.0);
+            tp.base[i] = out;
         }
-        out.alpha = (1.0 - trans).clamp(0.0, 1.0);
-        pixels[i] = out;
+        tp.ends[i] = tp.points.len() as u32;
+    }
+    debug_assert_eq!(tp.lights.len(), tp.points.len() * nl);
+    Some(tp)
+}
+
+/// Shades a tile's gathered points with the material and adds them up per pixel.
+#[inline(never)]
+fn shade_points(p: &Prepared, tp: &TilePoints, cancel: &AtomicBool) -> Option<TileOut> {
+    let nl = p.scene.lights.len();
+    let mut pixels: Vec<PixelOut> = tp
+        .base
+        .iter()
+        .map(|b| PixelOut {
+            lobes: ShadeSample::default(),
+            head: b.head,
+            alpha: b.alpha,
+            depth: b.depth,
+        })
+        .collect();
+    let mut scratch = p.shading.scratch();
+    let mut start = 0usize;
+    for (i, (out, &end)) in pixels.iter_mut().zip(&tp.ends).enumerate() {
+        if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
+            return None;
+        }
+        let end = end as usize;
+        for j in start..end {
+            let pt = &tp.points[j];
+            let s = p.shading.shade(
+                &mut scratch,
+                &pt.ctx,
+                pt.wo_fiber,
+                pt.h,
+                pt.h_half,
+                &tp.lights[j * nl..(j + 1) * nl],
+            );
+            let w = pt.weight;
+            out.lobes.r += s.r * w;
+            out.lobes.tt += s.tt * w;
+            out.lobes.trt += s.trt * w;
+            out.lobes.glint += s.glint * w;
+            out.lobes.back += s.back * w;
+            out.lobes.forward += s.forward * w;
+        }
+        start = end;
     }
     Some(TileOut { pixels })
 }
@@ -952,7 +1142,7 @@ pub(crate) fn render_full(
     let shadows = Shadows::build(scene, set, &q, cancel)?;
     let p = Prepared::new(scene, set, material, crate::table_cache(), &shadows);
     progress(0.15);
-    render_view(
+    let (aovs, _) = render_view(
         &p,
         settings.width,
         settings.height,
@@ -962,5 +1152,7 @@ pub(crate) fn render_full(
         progress,
         (0.15, 1.0),
         cancel,
-    )
+        false,
+    )?;
+    Ok(aovs)
 }

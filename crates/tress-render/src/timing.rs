@@ -29,4 +29,11 @@ impl Phases {
             self.last = Some(now);
         }
     }
+
+    /// Prints a line made by `text` (only when timing is on, so `text` costs nothing else).
+    pub fn note(&self, text: impl FnOnce() -> String) {
+        if self.last.is_some() {
+            eprintln!("  {}", text());
+        }
+    }
 }

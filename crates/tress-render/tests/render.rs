@@ -558,3 +558,68 @@ fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new
     session.clear();
     assert!(!session.reuses_shadows(&s, &hair, &settings));
 }
+
+#[test]
+fn preview_session_reshades_kept_views_and_rasterizes_a_new_camera_again() {
+    let (hair, head) = small_groom(1500);
+    let s = scene(&hair, head);
+    let settings = RenderSettings {
+        width: 96,
+        height: 96,
+        samples: 2,
+        threads: 2,
+        ..Default::default()
+    };
+    let mut session = PreviewSession::new();
+    assert_eq!(session.kept_view_bytes(), 0);
+    let brunette = preview_images(
+        Some(&mut session),
+        &s,
+        &hair,
+        &example("brunette.json"),
+        &settings,
+    );
+    let kept = session.kept_view_bytes();
+    assert!(kept > 0, "the levels' shading inputs are kept");
+
+    // Re-shaded from the kept views, a varying material (a root-to-tip ramp), the physical
+    // model (which reads the covered part of the fiber) and the first material again all
+    // equal fresh previews, bit for bit; the kept views do not grow.
+    for name in ["root_to_tip.json", "physical_brown.json", "brunette.json"] {
+        let m = example(name);
+        let again = preview_images(Some(&mut session), &s, &hair, &m, &settings);
+        assert_eq!(
+            again,
+            preview_images(None, &s, &hair, &m, &settings),
+            "{name}"
+        );
+        assert_eq!(session.kept_view_bytes(), kept, "{name}");
+    }
+    assert_eq!(
+        preview_images(
+            Some(&mut session),
+            &s,
+            &hair,
+            &example("brunette.json"),
+            &settings
+        ),
+        brunette
+    );
+
+    // A camera move keeps the shadow maps (they do not depend on the camera) but not the
+    // views: the new view is rasterized, and equals a fresh preview.
+    let mut moved = s.clone();
+    moved.camera.eye += Vec3::new(0.05, 0.02, 0.0);
+    assert!(session.reuses_shadows(&moved, &hair, &settings));
+    let m = example("blonde.json");
+    let turned = preview_images(Some(&mut session), &moved, &hair, &m, &settings);
+    assert_eq!(turned, preview_images(None, &moved, &hair, &m, &settings));
+    assert_ne!(
+        turned.last(),
+        preview_images(None, &s, &hair, &m, &settings).last(),
+        "the camera move shows"
+    );
+    assert!(session.kept_view_bytes() > 0);
+    session.clear();
+    assert_eq!(session.kept_view_bytes(), 0);
+}
