@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geom::{ffloor, Hair};
+use crate::geom::{ffloor, strand_hash, Hair};
 use crate::scene::{Light, LightKind};
 
 /// Fixed-point scale of splatted hair counts (1/65536 of a hair).
@@ -122,16 +122,16 @@ pub(crate) struct DeepOpacityMap {
 }
 
 impl DeepOpacityMap {
-    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`);
-    /// `None` when `cancel` was raised meanwhile.
-    #[allow(clippy::too_many_arguments)]
+    /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`) at
+    /// `(res, layers)`, from one strand in `strand_stride` (as the coarse preview draws them,
+    /// by [`strand_hash`]) counted that many times; `None` when `cancel` was raised meanwhile.
     pub(crate) fn build(
         light: &Light,
         hair: &Hair,
         center: Vec3,
         radius: f32,
-        res: usize,
-        layers: usize,
+        (res, layers): (usize, usize),
+        strand_stride: u32,
         cancel: &AtomicBool,
     ) -> Option<DeepOpacityMap> {
         let view = LightView::new(light, center, radius, res);
@@ -145,6 +145,10 @@ impl DeepOpacityMap {
         .max(1e-4);
         let texels = res * res;
         let nseg = hair.segment_count();
+        let stride = strand_stride.max(1);
+        let weight = stride as f32;
+        let drawn =
+            |s: usize| stride == 1 || strand_hash(hair.prep.seg_strand[s]).is_multiple_of(stride);
         let chunk = 4096;
         let mut ph = crate::timing::Phases::start();
 
@@ -157,7 +161,7 @@ impl DeepOpacityMap {
             f32::INFINITY.to_bits(),
             cancel,
             |c, zmin| {
-                for s in c * chunk..((c + 1) * chunk).min(nseg) {
+                for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
                     walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
                         let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
                         if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
@@ -226,32 +230,54 @@ impl DeepOpacityMap {
         // exact and associative, so the map does not depend on the thread count.
         let lf = layers as f32;
         let acc = per_worker(nchunks, texels * layers, 0u32, cancel, |c, acc| {
-            for s in c * chunk..((c + 1) * chunk).min(nseg) {
+            for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, area| {
+                    let area = area * weight;
                     let p = uv - Vec2::splat(0.5);
                     let (x0, y0) = (ffloor(p.x), ffloor(p.y));
                     let (fx, fy) = (p.x - x0, p.y - y0);
-                    for (dx, dy, w) in [
-                        (0, 0, (1.0 - fx) * (1.0 - fy)),
-                        (1, 0, fx * (1.0 - fy)),
-                        (0, 1, (1.0 - fx) * fy),
-                        (1, 1, fx * fy),
-                    ] {
-                        let (x, y) = (x0 as isize + dx, y0 as isize + dy);
-                        if x < 0 || y < 0 || x as usize >= res || y as usize >= res {
-                            continue;
+                    let weights = [
+                        (1.0 - fx) * (1.0 - fy),
+                        fx * (1.0 - fy),
+                        (1.0 - fx) * fy,
+                        fx * fy,
+                    ];
+                    let (x, y) = (x0 as isize, y0 as isize);
+                    if x >= 0 && y >= 0 && (x as usize) + 1 < res && (y as usize) + 1 < res {
+                        // All four texels inside (nearly always): the four taps as one
+                        // four-wide computation (the compiler vectorizes these loops), then
+                        // four scatters.
+                        let t0 = y as usize * res + x as usize;
+                        let texel = [t0, t0 + 1, t0 + res, t0 + res + 1];
+                        let zs = texel.map(|t| z0[t]);
+                        let mut layer = [0u32; 4];
+                        let mut value = [0u32; 4];
+                        for i in 0..4 {
+                            layer[i] = layer_index(layer_position((z - zs[i]) / extent, lf), lf);
+                            value[i] = (area * weights[i] * FIXED).round() as u32;
                         }
-                        let t = y as usize * res + x as usize;
-                        let zs = z0[t];
-                        if !zs.is_finite() {
-                            continue;
+                        for i in 0..4 {
+                            if zs[i].is_finite() && value[i] > 0 {
+                                let a = &mut acc[texel[i] * layers + layer[i] as usize];
+                                *a = a.wrapping_add(value[i]);
+                            }
                         }
-                        let q = layer_position((z - zs) / extent, lf);
-                        let k = (q as usize).min(layers - 1);
-                        let v = (area * w * FIXED).round() as u32;
-                        if v > 0 {
-                            let a = &mut acc[t * layers + k];
-                            *a = a.wrapping_add(v);
+                    } else {
+                        for (i, (dx, dy)) in
+                            [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate()
+                        {
+                            let (x, y) = (x + dx, y + dy);
+                            if x < 0 || y < 0 || x as usize >= res || y as usize >= res {
+                                continue;
+                            }
+                            let t = y as usize * res + x as usize;
+                            let zs = z0[t];
+                            let k = layer_index(layer_position((z - zs) / extent, lf), lf);
+                            let v = (area * weights[i] * FIXED).round() as u32;
+                            if zs.is_finite() && v > 0 {
+                                let a = &mut acc[t * layers + k as usize];
+                                *a = a.wrapping_add(v);
+                            }
                         }
                     }
                 });
@@ -418,6 +444,12 @@ fn layer_position(x: f32, layers: f32) -> f32 {
     x.max(0.0).sqrt() * layers
 }
 
+/// The layer a (non-negative) layer coordinate falls in, the last one for everything beyond.
+#[inline]
+fn layer_index(q: f32, layers: f32) -> u32 {
+    q.min(layers - 1.0) as u32
+}
+
 /// Walks one segment in light space in steps of at most `step` texels, calling `f(uv, depth,
 /// area)` with the projected hair area (texel²) of each piece.
 #[inline]
@@ -435,6 +467,16 @@ fn walk_segment(
     let len = (b.0 - a.0).length();
     let steps = ((len / step).ceil() as usize).clamp(1, 4096);
     let piece = len / steps as f32;
+    if !view.perspective {
+        // An orthographic projection is affine: the pieces interpolate the projected ends.
+        let area_per_radius = 2.0 * view.scale * piece;
+        let (duv, dz, dr) = (b.0 - a.0, b.1 - a.1, r1 - r0);
+        for j in 0..steps {
+            let t = (j as f32 + 0.5) / steps as f32;
+            f(a.0 + duv * t, a.1 + dz * t, (r0 + dr * t) * area_per_radius);
+        }
+        return;
+    }
     for j in 0..steps {
         let t = (j as f32 + 0.5) / steps as f32;
         let p = p0.lerp(p1, t);

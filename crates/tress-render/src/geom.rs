@@ -169,6 +169,15 @@ pub(crate) fn ffloor(x: f32) -> f32 {
     }
 }
 
+/// A well-mixed hash of a strand index (for picking strands without following their order).
+#[inline]
+pub(crate) fn strand_hash(strand: u32) -> u32 {
+    let mut x = strand.wrapping_mul(0x9e37_79b1);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x85eb_ca6b);
+    x ^ (x >> 13)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -439,23 +439,77 @@ struct KeptView {
     points: render::ViewPoints,
 }
 
-/// The shadows of one preview and the inputs they were built from.
+/// Which deep opacity maps a preview level reads: resolution, layers, strand stride.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct DomKey {
+    res: usize,
+    layers: usize,
+    stride: u32,
+}
+
+/// How one level of a preview ladder is drawn.
+#[derive(Clone, Copy)]
+struct Level {
+    size: (u32, u32, u32),
+    quality: render::Quality,
+    /// One strand in `stride`, as wide as that many (the coarse level).
+    stride: u32,
+}
+
+impl Level {
+    /// The levels of [`preview_levels`] for `settings`. A level below the full size draws
+    /// one strand in as many as the size is divided by (at most four), and so do its shadow
+    /// maps, at the resolution its own size would get: the coarse image costs a fraction of
+    /// the full maps, which it would otherwise wait for after a light or hair change.
+    fn ladder(settings: &RenderSettings) -> Vec<Level> {
+        let q = render::Quality::for_settings(settings);
+        preview_levels(settings)
+            .into_iter()
+            .map(|(w, h, s)| {
+                let stride = (settings.width / w.max(1)).clamp(1, 4);
+                let own = render::Quality::for_settings(&RenderSettings {
+                    width: w,
+                    height: h,
+                    samples: s,
+                    ..*settings
+                });
+                let quality = render::Quality {
+                    k: if s <= 1 { 8 } else { q.k },
+                    ..if stride > 1 { own } else { q }
+                };
+                Level {
+                    size: (w, h, s),
+                    quality,
+                    stride,
+                }
+            })
+            .collect()
+    }
+
+    fn dom_key(&self) -> DomKey {
+        DomKey {
+            res: self.quality.dom_res,
+            layers: self.quality.dom_layers,
+            stride: self.stride,
+        }
+    }
+}
+
+/// The strands and lights a preview was made with, what was prepared from them (the hair),
+/// and the shadow maps built so far.
 struct CachedShadows {
     points: Vec<glam::Vec3>,
     radii: Vec<f32>,
     offsets: Vec<u32>,
     lights: Vec<Light>,
     head: Option<Ellipsoid>,
-    dom_res: usize,
-    dom_layers: usize,
-    shadows: render::Shadows,
+    hair: geom::HairPrep,
+    doms: Vec<(DomKey, Vec<dom::DeepOpacityMap>)>,
 }
 
 impl CachedShadows {
-    fn matches(&self, scene: &Scene, hair: &StrandSet, q: &render::Quality) -> bool {
-        self.dom_res == q.dom_res
-            && self.dom_layers == q.dom_layers
-            && self.lights == scene.lights
+    fn matches(&self, scene: &Scene, hair: &StrandSet) -> bool {
+        self.lights == scene.lights
             && self.head == scene.head
             && self.offsets == hair.offsets
             && self.radii == hair.radii
@@ -469,17 +523,20 @@ impl PreviewSession {
         PreviewSession::default()
     }
 
-    /// Whether a preview of `hair` in `scene` at `settings` would reuse the kept shadow maps.
+    /// Whether a preview of `hair` in `scene` at `settings` would reuse kept shadow maps for
+    /// every level (it builds none).
     pub fn reuses_shadows(
         &self,
         scene: &Scene,
         hair: &StrandSet,
         settings: &RenderSettings,
     ) -> bool {
-        let q = render::Quality::for_settings(settings);
-        self.cached
-            .as_ref()
-            .is_some_and(|c| c.matches(scene, hair, &q))
+        self.cached.as_ref().is_some_and(|c| {
+            c.matches(scene, hair)
+                && Level::ladder(settings)
+                    .iter()
+                    .all(|l| c.doms.iter().any(|(k, _)| *k == l.dom_key()))
+        })
     }
 
     /// Forgets the kept shadow maps and views (they are rebuilt by the next render).
@@ -494,9 +551,10 @@ impl PreviewSession {
     }
 
     /// Renders a progressive preview like [`render_preview`], building the hair preparation
-    /// and shadow maps only when the strands, lights or shadow quality changed since the last
-    /// call, and rasterizing a level only when the camera also changed (or the level is new).
-    /// A cancelled render keeps nothing half built.
+    /// and a level's shadow maps only when the strands, lights or shadow quality changed since
+    /// the last call (each level's maps just before the level: the coarse image does not wait
+    /// for the full maps), and rasterizing a level only when the camera also changed (or the
+    /// level is new). A cancelled render keeps nothing half built.
     pub fn render(
         &mut self,
         scene: &Scene,
@@ -507,42 +565,63 @@ impl PreviewSession {
         on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
     ) -> Result<Aovs, RenderError> {
         check_inputs(scene, hair, settings)?;
-        let levels = preview_levels(settings);
-        let q = render::Quality::for_settings(settings);
+        let levels = Level::ladder(settings);
         let PreviewSession { cached, views } = self;
         with_threads(settings.threads, || {
-            if !cached.as_ref().is_some_and(|c| c.matches(scene, hair, &q)) {
+            if !cached.as_ref().is_some_and(|c| c.matches(scene, hair)) {
                 *cached = None;
                 views.clear();
-                let shadows = render::Shadows::build(scene, hair, &q, cancel)?;
+                if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                    return Err(RenderError::Cancelled);
+                }
+                let mut ph = timing::Phases::start();
+                let prep = geom::HairPrep::new(hair);
+                ph.mark("hair prep");
                 *cached = Some(CachedShadows {
                     points: hair.points.clone(),
                     radii: hair.radii.clone(),
                     offsets: hair.offsets.clone(),
                     lights: scene.lights.clone(),
                     head: scene.head,
-                    dom_res: q.dom_res,
-                    dom_layers: q.dom_layers,
-                    shadows,
+                    hair: prep,
+                    doms: Vec::new(),
                 });
             }
-            let Some(cached) = cached.as_ref() else {
+            let Some(c) = cached.as_mut() else {
                 return Err(RenderError::Cancelled);
             };
-            let p = render::Prepared::new(scene, hair, material, table_cache(), &cached.shadows);
-            // Views of another camera or of levels this preview does not have go.
-            views.retain(|v| v.camera == scene.camera && levels.contains(&v.level));
+            // Maps and views of levels this ladder does not have, or of another camera, go.
+            c.doms
+                .retain(|(k, _)| levels.iter().any(|l| l.dom_key() == *k));
+            views.retain(|v| v.camera == scene.camera && levels.iter().any(|l| l.size == v.level));
+            let shading = render::Shading::new(material, table_cache());
             let mut last = None;
-            for (index, &(w, h, s)) in levels.iter().enumerate() {
-                let ql = render::Quality {
-                    k: if s <= 1 { 8 } else { q.k },
-                    ..q
+            for (index, level) in levels.iter().enumerate() {
+                let key = level.dom_key();
+                if !c.doms.iter().any(|(k, _)| *k == key) {
+                    let h = geom::Hair {
+                        set: hair,
+                        prep: &c.hair,
+                    };
+                    let doms = render::build_doms(scene, &h, &level.quality, level.stride, cancel)?;
+                    c.doms.push((key, doms));
+                }
+                let Some((_, doms)) = c.doms.iter().find(|(k, _)| *k == key) else {
+                    return Err(RenderError::Cancelled);
                 };
-                // Below full size, one strand in as many as the size is divided by.
-                let stride = (settings.width / w.max(1)).clamp(1, 4);
-                let kept = views
-                    .iter()
-                    .find(|v| v.level == (w, h, s) && v.k == ql.k && v.stride == stride);
+                let p = render::Prepared {
+                    hair: geom::Hair {
+                        set: hair,
+                        prep: &c.hair,
+                    },
+                    doms,
+                    shading: &shading,
+                    scene,
+                };
+                let (w, h, s) = level.size;
+                let kept = views.iter().find(|v| {
+                    v.level == level.size && v.k == level.quality.k && v.stride == level.stride
+                });
                 let img = match kept {
                     Some(v) => render::shade_view(&p, &v.points, cancel)?,
                     None => {
@@ -551,8 +630,8 @@ impl PreviewSession {
                             w,
                             h,
                             s,
-                            &ql,
-                            stride,
+                            &level.quality,
+                            level.stride,
                             &|_| {},
                             (0.0, 1.0),
                             cancel,
@@ -563,9 +642,9 @@ impl PreviewSession {
                             if held + points.bytes() <= KEPT_VIEW_BYTES {
                                 views.push(KeptView {
                                     camera: scene.camera,
-                                    level: (w, h, s),
-                                    k: ql.k,
-                                    stride,
+                                    level: level.size,
+                                    k: level.quality.k,
+                                    stride: level.stride,
                                     points,
                                 });
                             }

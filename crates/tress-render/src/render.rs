@@ -13,7 +13,9 @@ use crate::ext::{
     CompiledMaterial, Ellipsoid, Material, MaterialScratch, ShadeSample, Shader, ShadingContext,
     StrandSet, TableCache,
 };
-use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, Hair, HairPrep};
+use crate::geom::{
+    ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, strand_hash, Hair, HairPrep,
+};
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
 use crate::{Aovs, RenderError, RenderSettings};
 
@@ -90,7 +92,9 @@ fn to_frame(f: &[Vec3; 3], v: Vec3) -> Vec3 {
 }
 
 impl<'a> Shading<'a> {
+    /// Prepares `material` for shading (a constant one once for every point).
     pub fn new(material: &'a CompiledMaterial, cache: &'a TableCache) -> Shading<'a> {
+        let mut ph = crate::timing::Phases::start();
         let constant = if material.is_constant() {
             material
                 .constant_material()
@@ -99,6 +103,7 @@ impl<'a> Shading<'a> {
             None
         };
         let physical = matches!(material.template(), Material::Physical { .. });
+        ph.mark("shader prep");
         Shading {
             material,
             constant,
@@ -239,62 +244,60 @@ impl Shadows {
         let mut ph = crate::timing::Phases::start();
         let prep = HairPrep::new(set);
         ph.mark("hair prep");
-        let hair = Hair { set, prep: &prep };
-        let (lo, hi) = if set.points.is_empty() {
-            match &scene.head {
-                Some(h) => (h.center - h.radii, h.center + h.radii),
-                None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
-            }
-        } else {
-            sane_bounds(set.bounds())
-        };
-        let center = 0.5 * (lo + hi);
-        let radius = (0.5 * (hi - lo).length()).max(1e-3);
-        let mut doms = Vec::with_capacity(scene.lights.len());
-        for l in &scene.lights {
-            if cancel.load(Ordering::Relaxed) {
-                return Err(RenderError::Cancelled);
-            }
-            doms.push(
-                DeepOpacityMap::build(l, &hair, center, radius, q.dom_res, q.dom_layers, cancel)
-                    .ok_or(RenderError::Cancelled)?,
-            );
-            ph.mark("shadow map");
-        }
+        let doms = build_doms(scene, &Hair { set, prep: &prep }, q, 1, cancel)?;
         Ok(Shadows { hair: prep, doms })
     }
+}
+
+/// One deep opacity map per light of `scene`, at `q`'s resolution and layers, of one strand in
+/// `strand_stride` (picked like the coarse preview's strands) counted that many times.
+pub(crate) fn build_doms(
+    scene: &Scene,
+    hair: &Hair,
+    q: &Quality,
+    strand_stride: u32,
+    cancel: &AtomicBool,
+) -> Result<Vec<DeepOpacityMap>, RenderError> {
+    let mut ph = crate::timing::Phases::start();
+    let set = hair.set;
+    let (lo, hi) = if set.points.is_empty() {
+        match &scene.head {
+            Some(h) => (h.center - h.radii, h.center + h.radii),
+            None => (Vec3::splat(-1.0), Vec3::splat(1.0)),
+        }
+    } else {
+        sane_bounds(set.bounds())
+    };
+    let center = 0.5 * (lo + hi);
+    let radius = (0.5 * (hi - lo).length()).max(1e-3);
+    let mut doms = Vec::with_capacity(scene.lights.len());
+    for l in &scene.lights {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(RenderError::Cancelled);
+        }
+        doms.push(
+            DeepOpacityMap::build(
+                l,
+                hair,
+                center,
+                radius,
+                (q.dom_res, q.dom_layers),
+                strand_stride,
+                cancel,
+            )
+            .ok_or(RenderError::Cancelled)?,
+        );
+        ph.mark("shadow map");
+    }
+    Ok(doms)
 }
 
 /// Everything a view of the scene needs besides its resolution: hair, shadow maps, shading.
 pub(crate) struct Prepared<'a> {
     pub hair: Hair<'a>,
     pub doms: &'a [DeepOpacityMap],
-    pub shading: Shading<'a>,
+    pub shading: &'a Shading<'a>,
     pub scene: &'a Scene,
-}
-
-impl<'a> Prepared<'a> {
-    /// Joins the shadows built for `set` in `scene` with the material's shading.
-    pub fn new(
-        scene: &'a Scene,
-        set: &'a StrandSet,
-        material: &'a CompiledMaterial,
-        cache: &'a TableCache,
-        shadows: &'a Shadows,
-    ) -> Prepared<'a> {
-        let mut ph = crate::timing::Phases::start();
-        let shading = Shading::new(material, cache);
-        ph.mark("shader prep");
-        Prepared {
-            hair: Hair {
-                set,
-                prep: &shadows.hair,
-            },
-            doms: &shadows.doms,
-            shading,
-            scene,
-        }
-    }
 }
 
 struct View {
@@ -597,15 +600,6 @@ fn assemble_tiles(width: u32, height: u32, background: Rgb, outs: &[TileOut]) ->
         let tw = tile.min(w - (t % tiles_x) * tile);
         &outs[t].pixels[(y % tile) * tw + x % tile]
     })
-}
-
-/// A well-mixed hash of a strand index (for picking strands without following their order).
-#[inline]
-fn strand_hash(strand: u32) -> u32 {
-    let mut x = strand.wrapping_mul(0x9e37_79b1);
-    x ^= x >> 15;
-    x = x.wrapping_mul(0x85eb_ca6b);
-    x ^ (x >> 13)
 }
 
 /// One chunk's binned segments, sorted by tile (a copy of each screen segment, so a tile
@@ -1140,7 +1134,16 @@ pub(crate) fn render_full(
     let q = Quality::for_settings(settings);
     progress(0.0);
     let shadows = Shadows::build(scene, set, &q, cancel)?;
-    let p = Prepared::new(scene, set, material, crate::table_cache(), &shadows);
+    let shading = Shading::new(material, crate::table_cache());
+    let p = Prepared {
+        hair: Hair {
+            set,
+            prep: &shadows.hair,
+        },
+        doms: &shadows.doms,
+        shading: &shading,
+        scene,
+    };
     progress(0.15);
     let (aovs, _) = render_view(
         &p,

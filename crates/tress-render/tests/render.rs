@@ -623,3 +623,33 @@ fn preview_session_reshades_kept_views_and_rasterizes_a_new_camera_again() {
     session.clear();
     assert_eq!(session.kept_view_bytes(), 0);
 }
+
+#[test]
+fn coarse_image_comes_before_the_full_shadow_maps_are_built() {
+    let (hair, head) = small_groom(1500);
+    let s = scene(&hair, head);
+    let settings = RenderSettings {
+        width: 96,
+        height: 96,
+        samples: 2,
+        threads: 2,
+        ..Default::default()
+    };
+    let m = example("brunette.json");
+    // Stop right after the coarse image: the coarse level's maps (one strand in four) are
+    // kept, the full maps were never started.
+    let mut session = PreviewSession::new();
+    let cancel = AtomicBool::new(false);
+    let mut shown = Vec::new();
+    let r = session.render(&s, &hair, &m, &settings, &cancel, &mut |a, step| {
+        shown.push((a.width, step.index));
+        cancel.store(true, Ordering::Relaxed);
+    });
+    assert!(matches!(r, Err(RenderError::Cancelled)), "{r:?}");
+    assert_eq!(shown, vec![(24, 0)]);
+    assert!(!session.reuses_shadows(&s, &hair, &settings));
+    // The next preview builds the rest and equals a fresh one, bit for bit.
+    let whole = preview_images(Some(&mut session), &s, &hair, &m, &settings);
+    assert_eq!(whole, preview_images(None, &s, &hair, &m, &settings));
+    assert!(session.reuses_shadows(&s, &hair, &settings));
+}
