@@ -2,7 +2,8 @@
 //! - the UI frame time (building the whole editor UI in a headless egui context) while the
 //!   preview renders in the background, worst and mean;
 //! - the latency from an edit to the first coarse preview image, to the first full-size one
-//!   and to the final one; the same for a camera orbit, which keeps nothing;
+//!   and to the final one; the same for an orbit, a light preset and a hair style change, which
+//!   keep nothing (medians over changes, each style's groom generated the first time only);
 //! - the same first-image latency for an edit made while the previous preview still refines
 //!   (the stale render has to stop first).
 //!
@@ -76,32 +77,53 @@ fn main() {
         s = settings.size,
     );
 
-    // 1b. An orbit of the camera (the lights turn with it): nothing kept applies, the
-    // shadow maps are built again and every level is rasterized.
-    let (mut first, mut full, mut last) = (Vec::new(), Vec::new(), Vec::new());
-    for k in 0..6 {
-        let mut turned = settings.clone();
-        turned.orbit_deg = settings.orbit_deg + 10.0 * (k + 1) as f32;
-        w.request(&doc, base.clone(), &turned);
-        let (f, s, l) = wait_final(&mut w, Duration::from_secs(60));
-        first.push(f);
-        full.push(s);
-        last.push(l);
+    // 1b. Scene changes that keep nothing: an orbit of the camera (the lights turn with it)
+    // and a light preset change build the shadow maps again and rasterize every level; a
+    // hair preset change also makes a new groom (once per preset: the worker keeps grooms).
+    let orbit = |k: usize| {
+        let mut t = settings.clone();
+        t.orbit_deg = settings.orbit_deg + 10.0 * (k + 1) as f32;
+        t
+    };
+    let relight = |k: usize| {
+        let mut t = settings.clone();
+        t.light_preset = if k % 2 == 0 { "studio" } else { "key" }.into();
+        t
+    };
+    let restyle = |k: usize| {
+        let mut t = settings.clone();
+        t.style = ["wavy", "curly", "straight"][k % 3].into();
+        t
+    };
+    let changes: [(&str, &dyn Fn(usize) -> PreviewSettings); 3] = [
+        ("orbit", &orbit),
+        ("light preset", &relight),
+        ("hair style", &restyle),
+    ];
+    for (what, change) in changes {
+        let (mut first, mut full, mut last) = (Vec::new(), Vec::new(), Vec::new());
+        for k in 0..6 {
+            w.request(&doc, base.clone(), &change(k));
+            let (f, s, l) = wait_final(&mut w, Duration::from_secs(60));
+            first.push(f);
+            full.push(s);
+            last.push(l);
+        }
+        first.sort_by(f64::total_cmp);
+        full.sort_by(f64::total_cmp);
+        last.sort_by(f64::total_cmp);
+        println!(
+            "{what} → first coarse image: median {:.1} ms, worst {:.1} ms; → first {s}² image: median {:.1} ms, worst {:.1} ms; → final {s}² image: median {:.1} ms, worst {:.1} ms ({} changes)",
+            first[first.len() / 2],
+            first[first.len() - 1],
+            full[full.len() / 2],
+            full[full.len() - 1],
+            last[last.len() / 2],
+            last[last.len() - 1],
+            first.len(),
+            s = settings.size,
+        );
     }
-    first.sort_by(f64::total_cmp);
-    full.sort_by(f64::total_cmp);
-    last.sort_by(f64::total_cmp);
-    println!(
-        "orbit → first coarse image: median {:.1} ms, worst {:.1} ms; → first {s}² image: median {:.1} ms, worst {:.1} ms; → final {s}² image: median {:.1} ms, worst {:.1} ms ({} orbits)",
-        first[first.len() / 2],
-        first[first.len() - 1],
-        full[full.len() / 2],
-        full[full.len() - 1],
-        last[last.len() / 2],
-        last[last.len() - 1],
-        first.len(),
-        s = settings.size,
-    );
     w.request(&doc, base.clone(), &settings);
     wait_final(&mut w, Duration::from_secs(60));
 

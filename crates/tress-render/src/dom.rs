@@ -330,33 +330,57 @@ impl DeepOpacityMap {
         let (x0, y0) = (ffloor(q.x), ffloor(q.y));
         let (fx, fy) = (q.x - x0, q.y - y0);
         let lf = self.layers as f32;
-        let mut n = 0.0;
-        for (dx, dy, w) in [
-            (0, 0, (1.0 - fx) * (1.0 - fy)),
-            (1, 0, fx * (1.0 - fy)),
-            (0, 1, (1.0 - fx) * fy),
-            (1, 1, fx * fy),
-        ] {
-            let (x, y) = (x0 as isize + dx, y0 as isize + dy);
-            if x < 0 || y < 0 || x as usize >= self.res || y as usize >= self.res || w == 0.0 {
-                continue;
-            }
-            let t = y as usize * self.res + x as usize;
-            let zs = self.z0[t];
-            if !zs.is_finite() || z <= zs {
-                continue;
-            }
-            let qd = layer_position((z - zs) / self.extent, lf);
+        let weights = [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ];
+        let (x, y) = (x0 as isize, y0 as isize);
+        let res = self.res;
+        // The count below the layer coordinate `qd` of texel `t` (linear within the layer).
+        let below = |t: usize, qd: f32| {
             let base = self.cumulative_start + t * self.layers;
             let cum = &self.cumulative[base..base + self.layers];
-            let k = qd as usize;
-            let v = if k >= self.layers {
+            let k = qd.min(lf) as usize;
+            if k >= self.layers {
                 cum[self.layers - 1]
             } else {
                 let before = if k == 0 { 0.0 } else { cum[k - 1] };
                 before + (qd - k as f32) * (cum[k] - before)
-            };
-            n += w * v;
+            }
+        };
+        let mut n = 0.0;
+        if x >= 0 && y >= 0 && (x as usize) + 1 < res && (y as usize) + 1 < res {
+            // All four texels inside (nearly always): their layer coordinates as one four-wide
+            // computation, then the four reads. A skipped texel adds an exact zero, so the sum
+            // is the one of the general path below.
+            let t0 = y as usize * res + x as usize;
+            let texel = [t0, t0 + 1, t0 + res, t0 + res + 1];
+            let zs = texel.map(|t| self.z0[t]);
+            let mut qd = [0.0f32; 4];
+            for i in 0..4 {
+                qd[i] = layer_position((z - zs[i]) / self.extent, lf);
+            }
+            for i in 0..4 {
+                if weights[i] != 0.0 && zs[i].is_finite() && z > zs[i] {
+                    n += weights[i] * below(texel[i], qd[i]);
+                }
+            }
+            return n;
+        }
+        for (i, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
+            let (x, y) = (x + dx, y + dy);
+            let w = weights[i];
+            if x < 0 || y < 0 || x as usize >= res || y as usize >= res || w == 0.0 {
+                continue;
+            }
+            let t = y as usize * res + x as usize;
+            let zs = self.z0[t];
+            if !zs.is_finite() || z <= zs {
+                continue;
+            }
+            n += w * below(t, layer_position((z - zs) / self.extent, lf));
         }
         n
     }

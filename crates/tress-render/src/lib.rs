@@ -454,34 +454,40 @@ struct Level {
     quality: render::Quality,
     /// One strand in `stride`, as wide as that many (the coarse level).
     stride: u32,
+    /// The shadow maps count one strand in `shadow_stride`, that many times.
+    shadow_stride: u32,
 }
+
+/// The strand stride of the shadow maps of every preview level but the last: one strand in
+/// four, counted four times, costs a quarter of the exact maps, so the first images after a
+/// light or hair change do not wait for those (at 256² with three lights, 18 against 66 ms);
+/// the last level, the one that stays on screen, has the exact maps.
+const PREVIEW_SHADOW_STRIDE: u32 = 4;
 
 impl Level {
     /// The levels of [`preview_levels`] for `settings`. A level below the full size draws
-    /// one strand in as many as the size is divided by (at most four), and so do its shadow
-    /// maps, at the resolution its own size would get: the coarse image costs a fraction of
-    /// the full maps, which it would otherwise wait for after a light or hair change.
+    /// one strand in as many as the size is divided by (at most four), as wide as that many.
+    /// Every level's shadow maps have the settings' resolution and layers; all levels but the
+    /// last share maps of one strand in [`PREVIEW_SHADOW_STRIDE`].
     fn ladder(settings: &RenderSettings) -> Vec<Level> {
         let q = render::Quality::for_settings(settings);
-        preview_levels(settings)
+        let sizes = preview_levels(settings);
+        let count = sizes.len();
+        sizes
             .into_iter()
-            .map(|(w, h, s)| {
-                let stride = (settings.width / w.max(1)).clamp(1, 4);
-                let own = render::Quality::for_settings(&RenderSettings {
-                    width: w,
-                    height: h,
-                    samples: s,
-                    ..*settings
-                });
-                let quality = render::Quality {
+            .enumerate()
+            .map(|(i, (w, h, s))| Level {
+                size: (w, h, s),
+                quality: render::Quality {
                     k: if s <= 1 { 8 } else { q.k },
-                    ..if stride > 1 { own } else { q }
-                };
-                Level {
-                    size: (w, h, s),
-                    quality,
-                    stride,
-                }
+                    ..q
+                },
+                stride: (settings.width / w.max(1)).clamp(1, 4),
+                shadow_stride: if i + 1 == count {
+                    1
+                } else {
+                    PREVIEW_SHADOW_STRIDE
+                },
             })
             .collect()
     }
@@ -490,7 +496,7 @@ impl Level {
         DomKey {
             res: self.quality.dom_res,
             layers: self.quality.dom_layers,
-            stride: self.stride,
+            stride: self.shadow_stride,
         }
     }
 }
@@ -603,7 +609,8 @@ impl PreviewSession {
                         set: hair,
                         prep: &c.hair,
                     };
-                    let doms = render::build_doms(scene, &h, &level.quality, level.stride, cancel)?;
+                    let doms =
+                        render::build_doms(scene, &h, &level.quality, level.shadow_stride, cancel)?;
                     c.doms.push((key, doms));
                 }
                 let Some((_, doms)) = c.doms.iter().find(|(k, _)| *k == key) else {

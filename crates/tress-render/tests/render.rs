@@ -653,3 +653,46 @@ fn coarse_image_comes_before_the_full_shadow_maps_are_built() {
     assert_eq!(whole, preview_images(None, &s, &hair, &m, &settings));
     assert!(session.reuses_shadows(&s, &hair, &settings));
 }
+
+#[test]
+fn the_last_preview_level_is_the_final_render_and_the_first_full_size_one_is_close() {
+    let (hair, head) = small_groom(4000);
+    let s = scene(&hair, head);
+    let m = example("brunette.json");
+    let settings = RenderSettings {
+        width: 128,
+        height: 128,
+        samples: 2,
+        threads: 2,
+        ..Default::default()
+    };
+    let levels = preview_images(None, &s, &hair, &m, &settings);
+    assert_eq!(levels.len(), 3);
+    // The image that stays on screen is the renderer's, bit for bit.
+    assert_eq!(levels[2], render_with(&s, &hair, &m, 128, 2, 2));
+    // The full-size one-sample level rasterizes exactly like a one-sample render; only its
+    // shadow maps are approximate (one strand in four, counted four times).
+    let exact = render_with(&s, &hair, &m, 128, 1, 2);
+    assert_eq!(levels[1].alpha, exact.alpha);
+    let n = exact.beauty.len() as f32;
+    let mean = |a: &Aovs| a.beauty.iter().map(|&c| lum(c)).sum::<f32>() / n;
+    let diff = levels[1]
+        .beauty
+        .iter()
+        .zip(&exact.beauty)
+        .map(|(&a, &b)| (lum(a) - lum(b)).abs())
+        .sum::<f32>()
+        / n;
+    let (approx, reference) = (mean(&levels[1]), mean(&exact));
+    // Measured: 5.6% brighter (a noisier hair count n brightens on average, as the
+    // attenuation is convex in n), 9.3% mean absolute difference; 3.0% and 5.8% on the
+    // editor's 10k-strand groom.
+    assert!(
+        (approx - reference).abs() <= 0.08 * reference,
+        "mean luminance {approx} against {reference} with exact shadow maps"
+    );
+    assert!(
+        diff <= 0.12 * reference,
+        "mean absolute difference {diff} against a mean of {reference}"
+    );
+}
