@@ -87,7 +87,7 @@ fn main() {
     };
     let relight = |k: usize| {
         let mut t = settings.clone();
-        t.light_preset = if k % 2 == 0 { "studio" } else { "key" }.into();
+        t.light_preset = if k.is_multiple_of(2) { "studio" } else { "key" }.into();
         t
     };
     let restyle = |k: usize| {
