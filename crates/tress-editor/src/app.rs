@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use egui::{Color32, Key, KeyboardShortcut, Modifiers, RichText, TextureOptions, Ui};
 use egui_snarl::ui::{SnarlStyle, SnarlWidget};
 
-use crate::canvas::Canvas;
+use crate::canvas::{self, Canvas};
 use crate::files::{self, Config, Recovery};
 use crate::plots::{PlotRequest, PlotSlot, PlotWorker};
 use crate::preview::{self, PreviewFrame, PreviewResult, PreviewSettings, PreviewWorker};
@@ -168,6 +168,8 @@ pub struct EditorApp {
     pub quit: bool,
     /// The canvas zoom and pan of the last frame: canvas (layer) coordinates to screen points.
     pub canvas_to_screen: egui::emath::TSTransform,
+    /// The canvas's area on screen in the last frame.
+    pub canvas_rect: egui::Rect,
     preview: Option<PreviewWorker>,
     compare_preview: Option<PreviewWorker>,
     plots: Option<PlotWorker>,
@@ -223,6 +225,7 @@ impl EditorApp {
             frame_stats: FrameStats::default(),
             quit: false,
             canvas_to_screen: egui::emath::TSTransform::IDENTITY,
+            canvas_rect: egui::Rect::NOTHING,
             preview: None,
             compare_preview: None,
             plots: None,
@@ -927,6 +930,11 @@ impl EditorApp {
                 ui.separator();
                 if ui.button("Tidy layout").clicked() {
                     self.state.tidy();
+                    self.canvas.fit_view();
+                    ui.close();
+                }
+                if ui.button("Fit graph to view").clicked() {
+                    self.canvas.fit_view();
                     ui.close();
                 }
             });
@@ -1347,10 +1355,34 @@ impl EditorApp {
         };
         let canvas_id = egui::Id::new("tress-canvas");
         let widget = SnarlWidget::new().id(canvas_id).style(style);
+        // Fit the view to the graph after opening (or when asked): the canvas's own first
+        // placement counts node positions only, so it cut off the nodes on the right.
+        self.canvas_rect = ui.available_rect_before_wrap();
+        let set_view = if self.canvas.fit_pending {
+            let screen = self.canvas_rect.shrink(4.0);
+            let bounds = self.canvas.graph_bounds();
+            // Done once every node is measured and neither the nodes nor the panels change
+            // size any more (the first frames lay out the side panels, a node reaches its
+            // size over two frames, and the canvas may draw a frame twice).
+            // At most a few frames, so a view that never settles is not locked.
+            let this = bounds.map(|(g, _)| (screen, g));
+            let settled = match bounds {
+                None => true,
+                Some((_, measured)) => measured && self.canvas.fit_last == this,
+            };
+            self.canvas.fit_last = this;
+            self.canvas.fit_frames += 1;
+            self.canvas.fit_pending = !settled && self.canvas.fit_frames < 12;
+            bounds.map(|(g, _)| canvas::fit_transform(g, screen))
+        } else {
+            None
+        };
         let mut viewer = Viewer {
             state: &mut self.state,
             swatches: &self.swatches,
             actions: Vec::new(),
+            node_sizes: &mut self.canvas.node_sizes,
+            set_view,
         };
         widget.show(&mut self.canvas.snarl, &mut viewer, ui);
         let actions = std::mem::take(&mut viewer.actions);

@@ -85,14 +85,52 @@ pub struct Canvas {
     pub snarl: Snarl<CanvasNode>,
     by_id: BTreeMap<String, NodeId>,
     synced_revision: Option<u64>,
+    /// Each node's size as last drawn, graph units.
+    pub node_sizes: BTreeMap<NodeId, egui::Vec2>,
+    /// Whether the view is still to be fitted to the graph (after opening a document): until
+    /// every node has been drawn, and so measured, the fit uses a typical node size.
+    pub fit_pending: bool,
+    /// The canvas area (screen points) and graph bounds the last fit was made for.
+    pub fit_last: Option<(egui::Rect, egui::Rect)>,
+    /// Frames fitted since the fit was asked for.
+    pub fit_frames: u32,
 }
 
+/// Room left around the graph when the view is fitted to it, graph units.
+const FIT_MARGIN: f32 = 24.0;
+/// A node's size before it has been drawn (graph units): about the widest lobe node.
+const UNDRAWN_NODE: egui::Vec2 = egui::vec2(400.0, 160.0);
+
 impl Canvas {
-    /// A canvas showing `doc`.
+    /// A canvas showing `doc`, its view to be fitted to the graph.
     pub fn from_document(doc: &Document) -> Self {
         let mut c = Canvas::default();
         c.sync_from(doc);
+        c.fit_view();
         c
+    }
+
+    /// Asks for the view to be fitted to the graph in the next frames.
+    pub fn fit_view(&mut self) {
+        self.fit_pending = true;
+        self.fit_last = None;
+        self.fit_frames = 0;
+    }
+
+    /// The bounds of every node in graph coordinates, from its position and its size as last
+    /// drawn (a typical size before it is drawn); and whether every node was measured.
+    /// `None` for an empty graph.
+    pub fn graph_bounds(&self) -> Option<(egui::Rect, bool)> {
+        let mut bounds = egui::Rect::NOTHING;
+        let mut measured = true;
+        for (id, pos, _) in self.snarl.nodes_pos_ids() {
+            let size = self.node_sizes.get(&id).copied().unwrap_or_else(|| {
+                measured = false;
+                UNDRAWN_NODE
+            });
+            bounds = bounds.union(egui::Rect::from_min_size(pos, size));
+        }
+        bounds.is_positive().then_some((bounds, measured))
     }
 
     /// The snarl node showing document node `id`.
@@ -240,4 +278,17 @@ impl Canvas {
             }
         }
     }
+}
+
+/// The view transform (graph coordinates to screen points) that shows `graph` whole and
+/// centered in `screen`, never magnified beyond 1:1 nor shrunk below a fifth.
+pub fn fit_transform(graph: egui::Rect, screen: egui::Rect) -> egui::emath::TSTransform {
+    let g = graph.expand(FIT_MARGIN);
+    let scale = (screen.width() / g.width())
+        .min(screen.height() / g.height())
+        .clamp(0.2, 1.0);
+    egui::emath::TSTransform::new(
+        screen.center().to_vec2() - g.center().to_vec2() * scale,
+        scale,
+    )
 }

@@ -47,6 +47,10 @@ pub struct Viewer<'a> {
     pub swatches: &'a BTreeMap<String, egui::TextureHandle>,
     /// Actions for the app to apply after the canvas pass.
     pub actions: Vec<CanvasAction>,
+    /// Each node's size as drawn this frame, graph units.
+    pub node_sizes: &'a mut BTreeMap<NodeId, egui::Vec2>,
+    /// The view to set before drawing (a fit to the graph), graph to screen.
+    pub set_view: Option<egui::emath::TSTransform>,
 }
 
 fn node_def(
@@ -219,6 +223,26 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         }
         let color = ty.map_or(Color32::GRAY, |t| ports::port_color(&t));
         PinInfo::circle().with_fill(color).with_wire_color(color)
+    }
+
+    fn current_transform(
+        &mut self,
+        to_global: &mut egui::emath::TSTransform,
+        _snarl: &mut Snarl<CanvasNode>,
+    ) {
+        if let Some(t) = self.set_view.take() {
+            *to_global = t;
+        }
+    }
+
+    fn final_node_rect(
+        &mut self,
+        node: NodeId,
+        rect: egui::Rect,
+        _ui: &mut Ui,
+        _snarl: &mut Snarl<CanvasNode>,
+    ) {
+        self.node_sizes.insert(node, rect.size());
     }
 
     fn has_body(&mut self, node: &CanvasNode) -> bool {

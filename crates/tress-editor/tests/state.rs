@@ -317,3 +317,22 @@ fn recent_files_and_recovery_round_trip() {
     Recovery::clear(&dir);
     assert!(Recovery::read(&dir).is_none());
 }
+
+#[test]
+fn fitting_the_view_centers_the_graph_and_never_magnifies() {
+    use egui::{pos2, Rect};
+    use tress_editor::canvas::fit_transform;
+    let screen = Rect::from_min_max(pos2(200.0, 30.0), pos2(1000.0, 830.0));
+    // A graph larger than the screen shrinks to fit, centered.
+    let big = Rect::from_min_max(pos2(0.0, 0.0), pos2(1600.0, 400.0));
+    let t = fit_transform(big, screen);
+    let shown = t * big;
+    assert!(screen.contains_rect(shown), "{shown:?}");
+    assert!((shown.center() - screen.center()).length() < 1e-3);
+    assert!((shown.width() - screen.width()).abs() < 0.1 * screen.width());
+    // A small graph is centered at 1:1, not blown up.
+    let small = Rect::from_min_max(pos2(50.0, 50.0), pos2(150.0, 100.0));
+    let t = fit_transform(small, screen);
+    assert_eq!(t.scaling, 1.0);
+    assert!(((t * small).center() - screen.center()).length() < 1e-3);
+}

@@ -302,3 +302,44 @@ fn snapshot_of_the_error_dialog() {
     h.run_steps(4);
     h.snapshot("editor_bad_file");
 }
+
+#[test]
+fn an_opened_graph_is_fitted_whole_into_the_canvas() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../graphs");
+    for graph in [
+        examples.join("brunette.json"),
+        examples.join("root_to_tip.json"),
+        data("brunette.json"),
+    ] {
+        fitted_whole(&graph);
+    }
+}
+
+fn fitted_whole(graph: &Path) {
+    let state = EditorState::open(graph).unwrap();
+    let nodes = state.doc.nodes.len();
+    let mut h = harness(EditorApp::new(state, quiet_opts("fit")));
+    h.run_steps(2);
+    let app = h.state();
+    let canvas = app.canvas_rect;
+    assert!(canvas.width() > 300.0, "canvas {canvas:?}");
+    assert_eq!(app.canvas.node_sizes.len(), nodes, "every node was drawn");
+    let (bounds, measured) = app.canvas.graph_bounds().unwrap();
+    assert!(measured);
+    for (id, pos, _) in app.canvas.snarl.nodes_pos_ids() {
+        let r = egui::Rect::from_min_size(pos, app.canvas.node_sizes[&id]);
+        let on_screen = app.canvas_to_screen * r;
+        assert!(
+            canvas.contains_rect(on_screen),
+            "{}: node {id:?} at {on_screen:?} is not inside the canvas {canvas:?}",
+            graph.display()
+        );
+    }
+    // Fitted, not merely shrunk: the graph fills the canvas in one direction.
+    let all = app.canvas_to_screen * bounds;
+    assert!(
+        all.width() > 0.8 * canvas.width() || all.height() > 0.8 * canvas.height(),
+        "{}: graph {all:?} in canvas {canvas:?}",
+        graph.display()
+    );
+}
