@@ -397,10 +397,12 @@ pub fn preview_levels(settings: &RenderSettings) -> Vec<(u32, u32, u32)> {
 }
 
 /// A progressive render for the editor: the levels of [`preview_levels`] (quarter resolution,
-/// full resolution at one sample, then at the settings' samples), calling `on_image` with each finished image. The shadow maps are built
-/// once and shared by every level. Raising `cancel` stops between tiles; the images already
-/// delivered stay valid. Returns the last image. (A [`PreviewSession`] also keeps the shadow
-/// maps from one preview to the next.)
+/// full resolution at one sample, then at the settings' samples), calling `on_image` with each
+/// finished image. The levels before the last share shadow maps of one strand in four; the
+/// last level has the exact maps and is bit for bit [`render`] at `settings`. Raising `cancel`
+/// stops between tiles; the images already delivered stay valid. Returns the last image. (A
+/// [`PreviewSession`] also keeps the shadow maps and the levels' shading inputs from one
+/// preview to the next.)
 pub fn render_preview(
     scene: &Scene,
     hair: &StrandSet,
