@@ -62,20 +62,7 @@ fn main() {
         full.push(s);
         last.push(l);
     }
-    first.sort_by(f64::total_cmp);
-    full.sort_by(f64::total_cmp);
-    last.sort_by(f64::total_cmp);
-    println!(
-        "edit → first coarse image: median {:.1} ms, worst {:.1} ms; → first {s}² image: median {:.1} ms, worst {:.1} ms; → final {s}² image: median {:.1} ms, worst {:.1} ms ({} edits)",
-        first[first.len() / 2],
-        first[first.len() - 1],
-        full[full.len() / 2],
-        full[full.len() - 1],
-        last[last.len() / 2],
-        last[last.len() - 1],
-        first.len(),
-        s = settings.size,
-    );
+    report("edit", "edits", settings.size, first, full, last);
 
     // 1b. Scene changes that keep nothing: an orbit of the camera (the lights turn with it)
     // and a light preset change build the shadow maps again and rasterize every level; a
@@ -109,20 +96,7 @@ fn main() {
             full.push(s);
             last.push(l);
         }
-        first.sort_by(f64::total_cmp);
-        full.sort_by(f64::total_cmp);
-        last.sort_by(f64::total_cmp);
-        println!(
-            "{what} → first coarse image: median {:.1} ms, worst {:.1} ms; → first {s}² image: median {:.1} ms, worst {:.1} ms; → final {s}² image: median {:.1} ms, worst {:.1} ms ({} changes)",
-            first[first.len() / 2],
-            first[first.len() - 1],
-            full[full.len() / 2],
-            full[full.len() - 1],
-            last[last.len() / 2],
-            last[last.len() - 1],
-            first.len(),
-            s = settings.size,
-        );
+        report(what, "changes", settings.size, first, full, last);
     }
     w.request(&doc, base.clone(), &settings);
     wait_final(&mut w, Duration::from_secs(60));
@@ -214,6 +188,31 @@ fn main() {
         mean,
         times.len(),
         rendering_frames
+    );
+}
+
+/// Prints the medians and worsts of the latencies (ms) to the first coarse, the first
+/// full-size and the final image of `what`.
+fn report(
+    what: &str,
+    unit: &str,
+    size: u32,
+    mut first: Vec<f64>,
+    mut full: Vec<f64>,
+    mut last: Vec<f64>,
+) {
+    for v in [&mut first, &mut full, &mut last] {
+        v.sort_by(f64::total_cmp);
+    }
+    let median_worst = |v: &[f64]| (v[v.len() / 2], v[v.len() - 1]);
+    let ((c, cw), (f, fw), (l, lw)) = (
+        median_worst(&first),
+        median_worst(&full),
+        median_worst(&last),
+    );
+    println!(
+        "{what} → first coarse image: median {c:.1} ms, worst {cw:.1} ms; → first {size}² image: median {f:.1} ms, worst {fw:.1} ms; → final {size}² image: median {l:.1} ms, worst {lw:.1} ms ({} {unit})",
+        first.len(),
     );
 }
 

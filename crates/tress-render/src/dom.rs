@@ -233,16 +233,7 @@ impl DeepOpacityMap {
             for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
                 walk_segment(hair, s, &view, 1.0, |uv, z, area| {
                     let area = area * weight;
-                    let p = uv - Vec2::splat(0.5);
-                    let (x0, y0) = (ffloor(p.x), ffloor(p.y));
-                    let (fx, fy) = (p.x - x0, p.y - y0);
-                    let weights = [
-                        (1.0 - fx) * (1.0 - fy),
-                        fx * (1.0 - fy),
-                        (1.0 - fx) * fy,
-                        fx * fy,
-                    ];
-                    let (x, y) = (x0 as isize, y0 as isize);
+                    let (x, y, weights) = bilinear(uv);
                     if x >= 0 && y >= 0 && (x as usize) + 1 < res && (y as usize) + 1 < res {
                         // All four texels inside (nearly always): the four taps as one
                         // four-wide computation (the compiler vectorizes these loops), then
@@ -326,17 +317,8 @@ impl DeepOpacityMap {
         let Some((uv, z, _)) = self.view.project(p) else {
             return 0.0;
         };
-        let q = uv - Vec2::splat(0.5);
-        let (x0, y0) = (ffloor(q.x), ffloor(q.y));
-        let (fx, fy) = (q.x - x0, q.y - y0);
         let lf = self.layers as f32;
-        let weights = [
-            (1.0 - fx) * (1.0 - fy),
-            fx * (1.0 - fy),
-            (1.0 - fx) * fy,
-            fx * fy,
-        ];
-        let (x, y) = (x0 as isize, y0 as isize);
+        let (x, y, weights) = bilinear(uv);
         let res = self.res;
         // The count below the layer coordinate `qd` of texel `t` (linear within the layer).
         let below = |t: usize, qd: f32| {
@@ -459,6 +441,25 @@ fn blur_layers(src: &[f32], res: usize, layers: usize) -> Vec<f32> {
         }
     });
     dst
+}
+
+/// The texel whose center is nearest below and left of `uv` (texel units), and the bilinear
+/// weights of it and of its right, lower and lower right neighbours.
+#[inline]
+fn bilinear(uv: Vec2) -> (isize, isize, [f32; 4]) {
+    let p = uv - Vec2::splat(0.5);
+    let (x0, y0) = (ffloor(p.x), ffloor(p.y));
+    let (fx, fy) = (p.x - x0, p.y - y0);
+    (
+        x0 as isize,
+        y0 as isize,
+        [
+            (1.0 - fx) * (1.0 - fy),
+            fx * (1.0 - fy),
+            (1.0 - fx) * fy,
+            fx * fy,
+        ],
+    )
 }
 
 /// Layer coordinate of a relative depth x ∈ [0, 1]: layers are quadratically spaced, thin at
