@@ -494,8 +494,8 @@ fn preview_images(
     out
 }
 
-#[test]
-fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new_lights() {
+/// The preview session tests' groom, scene and a small two-sample preview size.
+fn preview_fixture() -> (StrandSet, Scene, RenderSettings) {
     let (hair, head) = small_groom(1500);
     let s = scene(&hair, head);
     let settings = RenderSettings {
@@ -505,6 +505,12 @@ fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new
         threads: 2,
         ..Default::default()
     };
+    (hair, s, settings)
+}
+
+#[test]
+fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new_lights() {
+    let (hair, s, settings) = preview_fixture();
     let brunette = example("brunette.json");
     let blonde = example("blonde.json");
     let mut session = PreviewSession::new();
@@ -561,15 +567,7 @@ fn preview_session_keeps_shadows_across_material_edits_and_rebuilds_them_for_new
 
 #[test]
 fn preview_session_reshades_kept_views_and_rasterizes_a_new_camera_again() {
-    let (hair, head) = small_groom(1500);
-    let s = scene(&hair, head);
-    let settings = RenderSettings {
-        width: 96,
-        height: 96,
-        samples: 2,
-        threads: 2,
-        ..Default::default()
-    };
+    let (hair, s, settings) = preview_fixture();
     let mut session = PreviewSession::new();
     assert_eq!(session.kept_view_bytes(), 0);
     let brunette = preview_images(
@@ -626,15 +624,7 @@ fn preview_session_reshades_kept_views_and_rasterizes_a_new_camera_again() {
 
 #[test]
 fn coarse_image_comes_before_the_full_shadow_maps_are_built() {
-    let (hair, head) = small_groom(1500);
-    let s = scene(&hair, head);
-    let settings = RenderSettings {
-        width: 96,
-        height: 96,
-        samples: 2,
-        threads: 2,
-        ..Default::default()
-    };
+    let (hair, s, settings) = preview_fixture();
     let m = example("brunette.json");
     // Stop right after the coarse image: the coarse level's maps (one strand in four) are
     // kept, the full maps were never started.
