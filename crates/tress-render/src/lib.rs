@@ -438,6 +438,8 @@ struct KeptView {
     level: (u32, u32, u32),
     k: usize,
     stride: u32,
+    /// The shadow maps its hair counts came from.
+    shadows: DomKey,
     points: render::ViewPoints,
 }
 
@@ -629,7 +631,10 @@ impl PreviewSession {
                 };
                 let (w, h, s) = level.size;
                 let kept = views.iter().find(|v| {
-                    v.level == level.size && v.k == level.quality.k && v.stride == level.stride
+                    v.level == level.size
+                        && v.k == level.quality.k
+                        && v.stride == level.stride
+                        && v.shadows == key
                 });
                 let img = match kept {
                     Some(v) => render::shade_view(&p, &v.points, cancel)?,
@@ -654,6 +659,7 @@ impl PreviewSession {
                                     level: level.size,
                                     k: level.quality.k,
                                     stride: level.stride,
+                                    shadows: key,
                                     points,
                                 });
                             }

@@ -686,3 +686,17 @@ fn the_last_preview_level_is_the_final_render_and_the_first_full_size_one_is_clo
         "mean absolute difference {diff} against a mean of {reference}"
     );
 }
+
+#[test]
+fn a_kept_view_is_not_reused_with_other_shadow_maps() {
+    // With two samples the one-sample level reads the approximate maps; with one sample it
+    // is the last level and reads the exact ones: its kept view must not be re-shaded.
+    let (hair, s, two) = preview_fixture();
+    let one = RenderSettings { samples: 1, ..two };
+    let m = example("brunette.json");
+    let mut session = PreviewSession::new();
+    preview_images(Some(&mut session), &s, &hair, &m, &two);
+    let after = preview_images(Some(&mut session), &s, &hair, &m, &one);
+    assert_eq!(after, preview_images(None, &s, &hair, &m, &one));
+    assert_eq!(after.last().unwrap(), &render_with(&s, &hair, &m, 96, 1, 2));
+}
