@@ -1363,8 +1363,8 @@ impl EditorApp {
             let bounds = self.canvas.graph_bounds();
             // Done once every node is measured and neither the nodes nor the panels change
             // size any more (the first frames lay out the side panels, a node reaches its
-            // size over two frames, and the canvas may draw a frame twice).
-            // At most a few frames, so a view that never settles is not locked.
+            // size over two frames, and the canvas may draw a frame twice); after 12 frames
+            // at most, so a view that never settles is not locked.
             let this = bounds.map(|(g, _)| (screen, g));
             let settled = match bounds {
                 None => true,

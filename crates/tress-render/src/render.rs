@@ -124,7 +124,7 @@ impl<'a> Shading<'a> {
         &self,
         scratch: &mut MaterialScratch,
         ctx: &ShadingContext,
-        wo_l: Vec3,
+        wo_fiber: Vec3,
         h: f32,
         h_half: f32,
         lights: &[LightAt],
@@ -143,22 +143,22 @@ impl<'a> Shading<'a> {
             if l.irradiance.max_element() <= 0.0 {
                 continue;
             }
-            let wi_l = l.wi_fiber;
+            let wi_fiber = l.wi_fiber;
             let s = if self.physical && h_half > 0.05 {
-                let theta_i = wi_l.x.clamp(-1.0, 1.0).asin();
+                let theta_i = wi_fiber.x.clamp(-1.0, 1.0).asin();
                 let fs = shader.forward_from_hair_count(theta_i, l.n);
                 // Two-point quadrature over the covered interval [h − h_half, h + h_half]
                 // (deterministic: a random h per fragment made the physical model sparkle).
                 let a = shader.eval(
-                    wo_l,
-                    wi_l,
+                    wo_fiber,
+                    wi_fiber,
                     ctx.strand,
                     (h - 0.5 * h_half).clamp(-1.0, 1.0),
                     &fs,
                 );
                 let b = shader.eval(
-                    wo_l,
-                    wi_l,
+                    wo_fiber,
+                    wi_fiber,
                     ctx.strand,
                     (h + 0.5 * h_half).clamp(-1.0, 1.0),
                     &fs,
@@ -173,7 +173,7 @@ impl<'a> Shading<'a> {
                 }
             } else {
                 // The global term and the evaluation share their angles and table lookup.
-                shader.eval_hair_count(wo_l, wi_l, ctx.strand, h, l.n)
+                shader.eval_hair_count(wo_fiber, wi_fiber, ctx.strand, h, l.n)
             };
             let e = if multiple {
                 l.irradiance
