@@ -463,8 +463,8 @@ struct Level {
 }
 
 /// The strand stride of the shadow maps of every preview level but the last: one strand in
-/// four, counted four times, costs a quarter of the exact maps, so the first images after a
-/// light or hair change do not wait for those (at 256² with three lights, 18 against 66 ms);
+/// four, counted four times, costs about a third of the exact maps, so the first images after
+/// a light or hair change do not wait for those (at 256², 7 against 22 ms per light);
 /// the last level, the one that stays on screen, has the exact maps.
 const PREVIEW_SHADOW_STRIDE: u32 = 4;
 
