@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geom::{ffloor, strand_hash, Hair};
+use crate::geom::{ffloor, strand_drawn, Hair};
 use crate::scene::{Light, LightKind};
 
 /// Fixed-point scale of splatted hair counts (1/65536 of a hair).
@@ -124,7 +124,7 @@ pub(crate) struct DeepOpacityMap {
 impl DeepOpacityMap {
     /// Builds the map of `light` over `hair` (whose bounding sphere is `center`, `radius`) at
     /// `(res, layers)`, from one strand in `strand_stride` (as the coarse preview draws them,
-    /// by [`strand_hash`]) counted that many times; `None` when `cancel` was raised meanwhile.
+    /// by [`strand_drawn`]) counted that many times; `None` when `cancel` was raised meanwhile.
     pub(crate) fn build(
         light: &Light,
         hair: &Hair,
@@ -147,8 +147,7 @@ impl DeepOpacityMap {
         let nseg = hair.segment_count();
         let stride = strand_stride.max(1);
         let weight = stride as f32;
-        let drawn =
-            |s: usize| stride == 1 || strand_hash(hair.prep.seg_strand[s]).is_multiple_of(stride);
+        let drawn = |s: usize| strand_drawn(hair.prep.seg_strand[s], stride);
         let chunk = 4096;
         let mut ph = crate::timing::Phases::start();
 

@@ -169,9 +169,17 @@ pub(crate) fn ffloor(x: f32) -> f32 {
     }
 }
 
-/// A well-mixed hash of a strand index (for picking strands without following their order).
+/// Whether `strand` is among the one in `stride` that a coarse preview level and its shadow
+/// maps draw (picked by a well-mixed hash, so no pattern of the groom's order shows); every
+/// strand for a stride of 1.
 #[inline]
-pub(crate) fn strand_hash(strand: u32) -> u32 {
+pub(crate) fn strand_drawn(strand: u32, stride: u32) -> bool {
+    stride <= 1 || strand_hash(strand).is_multiple_of(stride)
+}
+
+/// A well-mixed hash of a strand index.
+#[inline]
+fn strand_hash(strand: u32) -> u32 {
     let mut x = strand.wrapping_mul(0x9e37_79b1);
     x ^= x >> 15;
     x = x.wrapping_mul(0x85eb_ca6b);

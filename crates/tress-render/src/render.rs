@@ -14,7 +14,7 @@ use crate::ext::{
     StrandSet, TableCache,
 };
 use crate::geom::{
-    ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, strand_hash, Hair, HairPrep,
+    ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, strand_drawn, Hair, HairPrep,
 };
 use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
 use crate::{Aovs, RenderError, RenderSettings};
@@ -423,7 +423,7 @@ pub(crate) fn render_view(
         .into_par_iter()
         .with_min_len(4096)
         .map(|s| {
-            if stride > 1 && !strand_hash(hair.prep.seg_strand[s]).is_multiple_of(stride) {
+            if !strand_drawn(hair.prep.seg_strand[s], stride) {
                 return None;
             }
             let (p0, p1, r0, r1) = hair.segment_world(s);
