@@ -30,7 +30,7 @@ pub use ext::{CompiledMaterial, Ellipsoid, StrandSet};
 pub use output::{aov_rgb8, encode_png, write_exr_atomic, write_png_atomic, OutputError};
 pub use scene::{
     framing_bounds, light_preset, Camera, Light, LightKind, Scene, SceneError, DEFAULT_BACKGROUND,
-    DEFAULT_FOV_Y_DEG, HEAD_ALBEDO, LIGHT_PRESETS,
+    DEFAULT_FOV_Y_DEG, DEFAULT_HEAD_COLOR, LIGHT_PRESETS,
 };
 
 /// How big, how many samples, how many threads.

@@ -11,12 +11,12 @@ use tress_shading::Rgb;
 use crate::dom::DeepOpacityMap;
 use crate::ext::{
     CompiledMaterial, Ellipsoid, Material, MaterialScratch, ShadeSample, Shader, ShadingContext,
-    StrandSet, TableCache,
+    StrandSet, SurfaceShadow, TableCache,
 };
 use crate::geom::{
     ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, strand_drawn, Hair, HairPrep,
 };
-use crate::scene::{sane_bounds, Scene, HEAD_ALBEDO};
+use crate::scene::{sane_bounds, Scene};
 use crate::{Aovs, RenderError, RenderSettings};
 
 /// Segment id marking the head occluder's fragment.
@@ -27,11 +27,6 @@ const MIN_COVERAGE: f32 = 1.0 / 4096.0;
 const MIN_WEIGHT: f32 = 1.0 / 512.0;
 /// Compositing stops once the remaining transmittance falls below this.
 const OPAQUE: f32 = 1e-4;
-/// Hair transmittance per hair crossed for materials without dual scattering (single
-/// scattering is shadowed by exp(−k·n): a hair passes much of the light it does not reflect).
-const SINGLE_SHADOW_K: f32 = 0.6;
-/// Hair shadows on the head: transmittance exp(−k·n).
-const HEAD_SHADOW_K: f32 = 0.5;
 
 /// Internal knobs beyond [`RenderSettings`].
 #[derive(Clone, Copy, Debug)]
@@ -61,6 +56,9 @@ pub(crate) struct Shading<'a> {
     cache: &'a TableCache,
     /// The physical model depends on h: average it over the covered part of the fiber.
     physical: bool,
+    /// How the hair shadows the head: the material's (at the default shading context, for a
+    /// varying one).
+    head_shadow: SurfaceShadow,
 }
 
 /// Per light, what reaches a shading point, with the light's direction in the fiber frame.
@@ -103,12 +101,20 @@ impl<'a> Shading<'a> {
             None
         };
         let physical = matches!(material.template(), Material::Physical { .. });
+        let head_shadow = match &constant {
+            Some(s) => s.surface_shadow(),
+            None => {
+                Shader::new(&material.material_at(&ShadingContext::default()), cache)
+                    .surface_shadow()
+            }
+        };
         ph.mark("shader prep");
         Shading {
             material,
             constant,
             cache,
             physical,
+            head_shadow,
         }
     }
 
@@ -137,7 +143,6 @@ impl<'a> Shading<'a> {
                 &owned
             }
         };
-        let multiple = shader.has_multiple();
         let mut out = ShadeSample::default();
         for l in lights {
             if l.irradiance.max_element() <= 0.0 {
@@ -146,7 +151,7 @@ impl<'a> Shading<'a> {
             let wi_fiber = l.wi_fiber;
             let s = if self.physical && h_half > 0.05 {
                 let theta_i = wi_fiber.x.clamp(-1.0, 1.0).asin();
-                let fs = shader.forward_from_hair_count(theta_i, l.n);
+                let fs = shader.forward_from_expected_count(theta_i, l.n);
                 // Two-point quadrature over the covered interval [h − h_half, h + h_half]
                 // (deterministic: a random h per fragment made the physical model sparkle).
                 let a = shader.eval(
@@ -173,13 +178,9 @@ impl<'a> Shading<'a> {
                 }
             } else {
                 // The global term and the evaluation share their angles and table lookup.
-                shader.eval_hair_count(wo_fiber, wi_fiber, ctx.strand, h, l.n)
+                shader.eval_expected_count(wo_fiber, wi_fiber, ctx.strand, h, l.n)
             };
-            let e = if multiple {
-                l.irradiance
-            } else {
-                l.irradiance * (-SINGLE_SHADOW_K * l.n).exp()
-            };
+            let e = l.irradiance;
             out.r += s.r * e;
             out.tt += s.tt * e;
             out.trt += s.trt * e;
@@ -1074,7 +1075,8 @@ fn shade_points(p: &Prepared, tp: &TilePoints, cancel: &AtomicBool) -> Option<Ti
     Some(TileOut { pixels })
 }
 
-/// Lambertian radiance of the head at `pos`, shadowed by the hair in front of each light.
+/// Lambertian radiance of the head at `pos`, shadowed by the hair in front of each light with
+/// the hair's own visibility (the direct fraction, plus the light it scatters forward).
 fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
     let n = ellipsoid_normal(e, pos);
     let mut out = Rgb::ZERO;
@@ -1084,8 +1086,8 @@ fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
         if c <= 0.0 {
             continue;
         }
-        let t = (-HEAD_SHADOW_K * dom.hair_count(pos)).exp();
-        out += HEAD_ALBEDO * std::f32::consts::FRAC_1_PI * inc.irradiance * (c * t);
+        let t = p.shading.head_shadow.transmittance(dom.hair_count(pos));
+        out += p.scene.head_color * std::f32::consts::FRAC_1_PI * inc.irradiance * t * c;
     }
     out
 }

@@ -460,10 +460,13 @@ pub struct Scene {
     pub background: Rgb,
     /// The head occluder, rendered as an opaque diffuse surface that casts shadows.
     pub head: Option<Ellipsoid>,
+    /// Diffuse albedo of the head, linear RGB (the scene file's `head.color`).
+    pub head_color: Rgb,
 }
 
-/// Diffuse albedo of the head occluder (linear).
-pub const HEAD_ALBEDO: Rgb = Rgb::new(0.45, 0.33, 0.28);
+/// Diffuse albedo of the head when the scene names none: a neutral 0.5 grey (linear), the
+/// albedo the ground-truth references give their heads.
+pub const DEFAULT_HEAD_COLOR: Rgb = Rgb::splat(0.5);
 
 /// Default background, linear.
 pub const DEFAULT_BACKGROUND: Rgb = Rgb::new(0.02, 0.02, 0.025);
@@ -477,6 +480,7 @@ impl Scene {
             lights: light_preset(preset, bounds)?,
             background: DEFAULT_BACKGROUND,
             head,
+            head_color: DEFAULT_HEAD_COLOR,
         })
     }
 
@@ -537,6 +541,12 @@ impl Scene {
                 ));
             }
         }
+        if !self.head_color.is_finite() || self.head_color.min_element() < 0.0 {
+            return Err(format!(
+                "head.color must be finite and not negative, got {:?}",
+                self.head_color
+            ));
+        }
         Ok(())
     }
 
@@ -577,16 +587,29 @@ impl Scene {
         if spec.preset.is_none() && spec.lights.is_empty() {
             lights = light_preset("three_point", bounds).expect("preset exists");
         }
-        let head = match spec.head {
-            HeadSpec::Default => default_head,
-            HeadSpec::None => None,
-            HeadSpec::Given(e) => Some(e),
+        let (head, head_color) = match spec.head {
+            HeadSpec::Default => (default_head, None),
+            HeadSpec::None => (None, None),
+            HeadSpec::Given(h) => {
+                let ellipsoid = match (h.center, h.radii) {
+                    (Some(center), Some(radii)) => Some(Ellipsoid { center, radii }),
+                    (None, None) => default_head,
+                    _ => {
+                        return Err(err(
+                            "head: give both center and radii, or neither (the groom's head)"
+                                .to_string(),
+                        ))
+                    }
+                };
+                (ellipsoid, h.color)
+            }
         };
         let scene = Scene {
             camera,
             lights,
             background: spec.background.unwrap_or(DEFAULT_BACKGROUND),
             head,
+            head_color: head_color.unwrap_or(DEFAULT_HEAD_COLOR),
         };
         scene.validate().map_err(err)?;
         Ok(scene)
@@ -601,7 +624,11 @@ impl Scene {
             lights: self.lights.clone(),
             background: Some(self.background),
             head: match self.head {
-                Some(e) => HeadSpec::Given(e),
+                Some(e) => HeadSpec::Given(HeadObject {
+                    center: Some(e.center),
+                    radii: Some(e.radii),
+                    color: Some(self.head_color),
+                }),
                 None => HeadSpec::None,
             },
         };
@@ -650,13 +677,26 @@ struct SceneFile {
     head: HeadSpec,
 }
 
-/// `"head"`: absent = the groom's head, `null` or `false` = none, an object = this ellipsoid.
+/// `"head"`: absent = the groom's head, `null` or `false` = none, an object = this ellipsoid
+/// (or, without `center` and `radii`, the groom's) with an optional `color`.
 #[derive(Default)]
 enum HeadSpec {
     #[default]
     Default,
     None,
-    Given(Ellipsoid),
+    Given(HeadObject),
+}
+
+/// The object form of `"head"`.
+#[derive(Clone, Copy, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HeadObject {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    center: Option<Vec3>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    radii: Option<Vec3>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    color: Option<Rgb>,
 }
 
 impl Serialize for HeadSpec {
@@ -674,7 +714,7 @@ impl<'de> Deserialize<'de> for HeadSpec {
         #[serde(untagged)]
         enum Raw {
             Flag(bool),
-            Given(Ellipsoid),
+            Given(HeadObject),
         }
         match Option::<Raw>::deserialize(d)? {
             None | Some(Raw::Flag(false)) => Ok(HeadSpec::None),

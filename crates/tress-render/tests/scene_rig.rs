@@ -19,6 +19,7 @@ fn orbit_rig_turns_camera_and_lights_together() {
         lights: light_preset("studio", bounds).unwrap(),
         background: Vec3::ZERO,
         head: None,
+        head_color: tress_render::DEFAULT_HEAD_COLOR,
     };
     let turned = scene.orbit_rig(150.0);
     assert!(

@@ -630,9 +630,6 @@ struct BackForward {
     a_f: Vec3A,
     /// β̄_f², clamped at 0.
     beta_f2: Vec3A,
-    /// ln ā_f (−1e30 where ā_f ≈ 0), kept only in a per-inclination table (`None` computes
-    /// the power from ā_f).
-    ln_a_f: Option<Vec3A>,
     /// Δ_b + α_Back (radians).
     back_center: Vec3A,
     /// σ_b² (radians²), before the artist's width.
@@ -664,7 +661,6 @@ impl BackForward {
         BackForward {
             a_f: t.a_f.max(Vec3A::ZERO),
             beta_f2: t.beta_f2.max(Vec3A::ZERO),
-            ln_a_f: None,
             back_center: t.delta_b + Vec3A::splat(back_shift),
             var_b,
             back_weight: back * t.big_a_b,
@@ -681,10 +677,6 @@ impl BackForward {
         BackForward {
             a_f: l(self.a_f, next.a_f),
             beta_f2: l(self.beta_f2, next.beta_f2),
-            ln_a_f: match (self.ln_a_f, next.ln_a_f) {
-                (Some(a), Some(b)) => Some(l(a, b)),
-                _ => None,
-            },
             back_center: l(self.back_center, next.back_center),
             var_b: l(self.var_b, next.var_b),
             back_weight: l(self.back_weight, next.back_weight),
@@ -773,9 +765,7 @@ impl DualAfc {
         let rows: Vec<BackForward> = (0..TABLE_SIZE)
             .map(|k| {
                 let t = self.attenuations_of(self.tables.longitudinal[k]);
-                let mut row = BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust));
-                row.ln_a_f = Some(crate::lanes::ln_positive3(row.a_f));
-                row
+                BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust))
             })
             .collect();
         self.per_theta = Some(rows.into());
@@ -834,13 +824,30 @@ impl DualAfc {
         with_back_terms(self.attenuations(theta_i), self.d_b).into()
     }
 
-    /// Global terms from `n` whole or fractional hairs in front (production approximation):
-    /// `T_f = d_f ā_f(θ_i)^n`, `σ_f² = n β̄_f²(θ_i)` for n ≥ 1; for 0 < n < 1 both blend
-    /// linearly from "no hair" (T_f = δ = 1) so that T_f and δ are continuous and T_f − δ ≥ 0.
+    /// How this hair shadows a diffuse surface behind it (ā_f averaged over inclinations).
+    pub fn surface_shadow(&self) -> SurfaceShadow {
+        SurfaceShadow {
+            d_f: self.d_f,
+            a_f: mean_over_inclination(|th| self.attenuations(th).a_f),
+        }
+    }
+
+    /// Global terms behind exactly `n` hairs on the ray (production approximation):
+    /// `T_f = d_f ā_f(θ_i)^n`, `σ_f² = n β̄_f²(θ_i)` for n ≥ 1, blending linearly from "no
+    /// hair" below 1 (see [`exact_count`]; the eval contract's `hairs_in_front`).
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
-        hair_count(n, self.d_f, || {
+        exact_count(n, self.d_f, || {
             let b = self.back_forward(theta_i, Some(&self.adjust));
-            (b.a_f, b.beta_f2, b.ln_a_f)
+            (b.a_f, b.beta_f2)
+        })
+    }
+
+    /// Global terms for an expected `n` hairs in front (a deep opacity map's count), as the
+    /// expectation over a Poisson hair count of mean n (see [`expected_count`]).
+    pub fn forward_from_expected_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
+        expected_count(n, self.d_f, || {
+            let b = self.back_forward(theta_i, Some(&self.adjust));
+            (b.a_f, b.beta_f2)
         })
     }
 
@@ -877,7 +884,17 @@ impl DualAfc {
     pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, strand: u32, n: f32) -> DualSample {
         let a = PairAngles::of(wo, wi);
         let bf = self.back_forward(a.theta_i, Some(&self.adjust));
-        let fs = hair_count(n, self.d_f, || (bf.a_f, bf.beta_f2, bf.ln_a_f));
+        let fs = exact_count(n, self.d_f, || (bf.a_f, bf.beta_f2));
+        self.eval_pair(&a, strand, &fs, Some(&self.adjust), Some(bf))
+    }
+
+    /// [`DualAfc::eval_hair_count`] for an expected count `n`
+    /// ([`DualAfc::forward_from_expected_count`]): the renderer's call.
+    #[inline]
+    pub fn eval_expected_count(&self, wo: Vec3, wi: Vec3, strand: u32, n: f32) -> DualSample {
+        let a = PairAngles::of(wo, wi);
+        let bf = self.back_forward(a.theta_i, Some(&self.adjust));
+        let fs = expected_count(n, self.d_f, || (bf.a_f, bf.beta_f2));
         self.eval_pair(&a, strand, &fs, Some(&self.adjust), Some(bf))
     }
 
@@ -986,20 +1003,18 @@ fn with_back_terms(mut t: Terms, d_b: f32) -> Terms {
 /// the products of the global term into subnormal floats, which are slow.
 const LN_MIN_THROUGH: f32 = -69.0;
 
+/// The global terms of a light behind exactly `n` hairs on the ray (the production
+/// approximation of the eval contract): `T_f = d_f ā_f^n`, `σ_f² = n β̄_f²`, δ = 0 for n ≥ 1; for
+/// 0 < n < 1 both blend linearly from "no hair" (T_f = δ = 1), so T_f and δ are continuous and
+/// T_f − δ ≥ 0. `forward` gives the clamped ā_f and β̄_f² at θ_i.
 #[inline]
-/// `forward` gives the clamped ā_f and β̄_f² at θ_i and, when tabulated, ln ā_f (asked for
-/// only when there is hair).
-fn hair_count(
-    n: f32,
-    d_f: f32,
-    forward: impl FnOnce() -> (Vec3A, Vec3A, Option<Vec3A>),
-) -> ForwardScatter {
+fn exact_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> ForwardScatter {
     // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
     if n.is_nan() || n <= 0.0 {
         return ForwardScatter::none();
     }
     let n = n.min(1e6);
-    let (af, beta_f2, ln_af) = forward();
+    let (af, beta_f2) = forward();
     let sigma_f2 = (beta_f2 * n).into();
     if n < 1.0 {
         ForwardScatter {
@@ -1008,18 +1023,122 @@ fn hair_count(
             delta: 1.0 - n,
         }
     } else {
-        // d_f ā_f^n in one vector power (whole and fractional counts alike, so T_f is smooth
-        // in n).
-        let power = match ln_af {
-            Some(ln) => crate::lanes::exp_times3(ln, n, LN_MIN_THROUGH),
-            None => crate::lanes::pow3(af, n, LN_MIN_THROUGH),
-        };
         ForwardScatter {
-            t_f: (power * d_f).into(),
+            t_f: (crate::lanes::pow3(af, n, LN_MIN_THROUGH) * d_f).into(),
             sigma_f2,
             delta: 0.0,
         }
     }
+}
+
+/// The global terms of a light for an expected count `n` of hairs in front.
+///
+/// A deep opacity map gives the mean number of hairs crossed over its filter footprint, not
+/// the count on one ray. For hairs placed independently the count N is Poisson of mean n, and
+/// the terms are expectations over it (exact for that distribution, with no interpolation):
+/// - direct fraction `δ = P(N = 0) = e^−n`;
+/// - forward transmittance `T_f = δ + d_f E[ā_f^N; N ≥ 1] = δ + d_f (e^−n(1−ā_f) − e^−n)`, so
+///   `T_f − δ ≥ 0`, T_f = δ = 1 at n = 0, and both are smooth in n;
+/// - spread `σ_f² = N̄ β̄_f²` with N̄ the count weighted by what it lets through,
+///   `E[N ā_f^N; N ≥ 1] / E[ā_f^N; N ≥ 1] = x / (1 − e^−x)` for `x = n ā_f` (1 for one thin
+///   hair, about n ā_f behind many).
+///
+/// `forward` gives the clamped ā_f and β̄_f² at θ_i (asked for only when there is hair).
+#[inline]
+fn expected_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> ForwardScatter {
+    use crate::simd::F4;
+    // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
+    if n.is_nan() || n <= 0.0 {
+        return ForwardScatter::none();
+    }
+    let n = n.min(1e6);
+    let (af, beta_f2) = forward();
+    let af = af.min(Vec3A::ONE);
+    let x = af * n;
+    // Lanes 0..3: e^(x − n) = e^−n(1−ā_f) per channel; lane 3: e^−n. Then e^−x for N̄.
+    let floor = F4::splat(LN_MIN_THROUGH);
+    let arg = F4::from_array([x.x - n, x.y - n, x.z - n, -n]);
+    let e = arg
+        .gt(floor)
+        .select(crate::lanes::exp4(arg), F4::splat(0.0))
+        .to_array();
+    let e_minus_x = crate::lanes::exp4(F4::from_vec3a(-x)).to_vec3a();
+    let delta = e[3];
+    // e^(x−n) − e^−n = e^−n (e^x − 1): for small x the difference cancels, use e^x − 1 ≈ x + x²/2.
+    let small = x.cmplt(Vec3A::splat(1e-3));
+    let through = Vec3A::select(
+        small,
+        delta * x * (Vec3A::ONE + 0.5 * x),
+        (Vec3A::new(e[0], e[1], e[2]) - Vec3A::splat(delta)).max(Vec3A::ZERO),
+    );
+    let weighted_count = Vec3A::select(
+        small,
+        Vec3A::ONE + 0.5 * x,
+        x / (Vec3A::ONE - e_minus_x).max(Vec3A::splat(1e-6)),
+    );
+    ForwardScatter {
+        t_f: (Vec3A::splat(delta) + through * d_f).into(),
+        sigma_f2: (beta_f2 * weighted_count).into(),
+        delta,
+    }
+}
+
+/// The global terms of single scattering behind an expected `n` hairs: only the direct
+/// fraction δ = e^−n of [`expected_count`] (T_f = δ: nothing is scattered forward).
+#[inline]
+pub fn direct_only(n: f32) -> ForwardScatter {
+    if n.is_nan() || n <= 0.0 {
+        return ForwardScatter::none();
+    }
+    let delta = crate::lanes::exp4(crate::simd::F4::splat(-n.min(1e6))).to_array()[0];
+    ForwardScatter {
+        t_f: Vec3::splat(delta),
+        sigma_f2: Vec3::ZERO,
+        delta,
+    }
+}
+
+/// How hair in front of a diffuse surface (the head) shadows it: what each hair passes on
+/// forward, averaged over the light's inclination, and the density factor d_f.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceShadow {
+    /// d_f (0: the hair passes on nothing but its gaps, as in single scattering).
+    pub d_f: f32,
+    /// ā_f averaged over inclinations.
+    pub a_f: Rgb,
+}
+
+impl SurfaceShadow {
+    /// Only the gaps between hairs let light through (single scattering's visibility).
+    pub const DIRECT_ONLY: SurfaceShadow = SurfaceShadow {
+        d_f: 0.0,
+        a_f: Vec3::ZERO,
+    };
+
+    /// The fraction of a light reaching the surface behind an expected `n` hairs: T_f of
+    /// [`expected_count`], `δ + d_f (e^−n(1−ā_f) − e^−n)`. A diffuse surface integrates over the
+    /// directions the hairs spread the light into, so σ_f² does not matter to it.
+    pub fn transmittance(&self, n: f32) -> Rgb {
+        expected_count(n, self.d_f, || {
+            (Vec3A::from(self.a_f).max(Vec3A::ZERO), Vec3A::ZERO)
+        })
+        .t_f
+    }
+}
+
+/// ā_f averaged over the inclination of the light to randomly oriented hair (density cos θ/2
+/// on [−π/2, π/2]), by Gauss–Legendre quadrature of `a_f(θ)` (4 panels of 16 nodes).
+fn mean_over_inclination(a_f: impl Fn(f32) -> Vec3A) -> Rgb {
+    let nodes = crate::energy::gauss_legendre_rule(
+        -std::f64::consts::FRAC_PI_2,
+        std::f64::consts::FRAC_PI_2,
+        4,
+    );
+    let mut sum = Vec3A::ZERO;
+    for (theta, w) in nodes {
+        sum += a_f(theta as f32).max(Vec3A::ZERO) * (0.5 * w * theta.cos()) as f32;
+    }
+    sum.into()
 }
 
 fn accumulate(thetas: &[f32], d_f: f32, terms: impl Fn(f32) -> Terms) -> ForwardScatter {
@@ -1437,11 +1556,27 @@ impl PhysicalDual {
         with_back_terms(self.attenuations(theta_i), self.d_b).into()
     }
 
+    /// How this hair shadows a diffuse surface behind it (ā_f averaged over inclinations).
+    pub fn surface_shadow(&self) -> SurfaceShadow {
+        SurfaceShadow {
+            d_f: self.d_f,
+            a_f: mean_over_inclination(|th| self.attenuations(th).a_f),
+        }
+    }
+
     /// As [`DualAfc::forward_from_hair_count`].
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
-        hair_count(n, self.d_f, || {
+        exact_count(n, self.d_f, || {
             let t = self.attenuations(theta_i);
-            (t.a_f.max(Vec3A::ZERO), t.beta_f2.max(Vec3A::ZERO), None)
+            (t.a_f.max(Vec3A::ZERO), t.beta_f2.max(Vec3A::ZERO))
+        })
+    }
+
+    /// As [`DualAfc::forward_from_expected_count`].
+    pub fn forward_from_expected_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
+        expected_count(n, self.d_f, || {
+            let t = self.attenuations(theta_i);
+            (t.a_f.max(Vec3A::ZERO), t.beta_f2.max(Vec3A::ZERO))
         })
     }
 
@@ -1454,6 +1589,13 @@ impl PhysicalDual {
     /// [`PhysicalDual::eval`].
     pub fn eval_hair_count(&self, wo: Vec3, wi: Vec3, h: f32, n: f32) -> PhysicalDualSample {
         let fs = self.forward_from_hair_count(PairAngles::of(wo, wi).theta_i, n);
+        self.eval(wo, wi, h, &fs)
+    }
+
+    /// [`PhysicalDual::forward_from_expected_count`] at `PairAngles::of(wo, wi).theta_i`, then
+    /// [`PhysicalDual::eval`].
+    pub fn eval_expected_count(&self, wo: Vec3, wi: Vec3, h: f32, n: f32) -> PhysicalDualSample {
+        let fs = self.forward_from_expected_count(PairAngles::of(wo, wi).theta_i, n);
         self.eval(wo, wi, h, &fs)
     }
 

@@ -124,26 +124,6 @@ pub(crate) fn pow3(v: glam::Vec3A, n: f32, ln_floor: f32) -> glam::Vec3A {
     keep.select(exp4(arg), F4::splat(0.0)).to_vec3a()
 }
 
-/// ln v per channel where v > 1e-30, and −1e30 elsewhere (its power by n ≥ 1 in
-/// [`exp_times3`] is 0): [`pow3`] in two halves, for callers that keep the logarithm.
-#[inline(always)]
-pub(crate) fn ln_positive3(v: glam::Vec3A) -> glam::Vec3A {
-    let x = F4::from_vec3a(v);
-    let positive = x.gt(F4::splat(1e-30));
-    positive
-        .select(ln4(positive.select(x, F4::splat(1.0))), F4::splat(-1e30))
-        .to_vec3a()
-}
-
-/// e^(n ln_v) per channel, 0 where the exponent is not above `ln_floor` (1 ≤ n ≤ 1e6): with
-/// [`ln_positive3`], [`pow3`] for those n.
-#[inline(always)]
-pub(crate) fn exp_times3(ln_v: glam::Vec3A, n: f32, ln_floor: f32) -> glam::Vec3A {
-    let arg = F4::from_vec3a(ln_v).mul(F4::splat(n));
-    let keep = arg.gt(F4::splat(ln_floor));
-    keep.select(exp4(arg), F4::splat(0.0)).to_vec3a()
-}
-
 /// x rounded to the nearest integer per lane, for |x| < 2^22.
 #[inline(always)]
 pub(crate) fn round<const N: usize>(x: [f32; N]) -> [f32; N] {
@@ -274,25 +254,6 @@ mod tests {
 
     fn rel(a: f32, b: f64) -> f64 {
         ((a as f64) - b).abs() / b.abs()
-    }
-
-    #[test]
-    fn pow3_in_two_halves_is_pow3_for_counts_of_one_and_more() {
-        let vs = [
-            0.0f32, -0.5, 1e-31, 1e-30, 1.1e-30, 1e-5, 0.3, 0.9999, 1.0, 2.5,
-        ];
-        for w in vs.windows(3) {
-            let v = glam::Vec3A::new(w[0], w[1], w[2]);
-            for n in [1.0f32, 1.5, 3.0, 17.25, 1e6] {
-                let whole = pow3(v, n, -69.0);
-                let halves = exp_times3(ln_positive3(v), n, -69.0);
-                assert_eq!(
-                    whole.to_array().map(f32::to_bits),
-                    halves.to_array().map(f32::to_bits),
-                    "{v} ^ {n}"
-                );
-            }
-        }
     }
 
     #[test]

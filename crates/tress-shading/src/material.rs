@@ -5,7 +5,7 @@
 use crate::afc::{AfcParams, PreparedAfc};
 use crate::dual::{
     AfcMaterial, DualAfc, DualSample, DualTerms, ForwardScatter, MultipleParams, PhysicalDual,
-    PhysicalDualSample, TableCache,
+    PhysicalDualSample, SurfaceShadow, TableCache,
 };
 use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
 use crate::{ParamError, Rgb};
@@ -88,6 +88,23 @@ impl ShadeSample {
         self.r + self.tt + self.trt + self.glint + self.back + self.forward
     }
 
+    /// Every part × δ (unchanged, bit for bit, when δ = 1: no hair in front).
+    #[inline]
+    fn shadowed(self, delta: f32) -> Self {
+        if delta == 1.0 {
+            return self;
+        }
+        let d = if delta.is_nan() { 0.0 } else { delta.clamp(0.0, 1.0) };
+        ShadeSample {
+            r: self.r * d,
+            tt: self.tt * d,
+            trt: self.trt * d,
+            glint: self.glint * d,
+            back: self.back * d,
+            forward: self.forward * d,
+        }
+    }
+
     fn from_physical(s: &PhysicalSample) -> Self {
         ShadeSample {
             r: s.lobes[0],
@@ -148,13 +165,36 @@ impl Shader {
         matches!(self.kind, Kind::AfcDual(_) | Kind::PhysicalDual(_))
     }
 
-    /// The global terms for `n` (possibly fractional) hairs between the point and a light whose
-    /// direction has inclination `theta_i`; "no hair" without multiple scattering.
+    /// The global terms for exactly `n` (possibly fractional) hairs between the point and a
+    /// light whose direction has inclination `theta_i`; "no hair" without multiple scattering.
     pub fn forward_from_hair_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
         match &self.kind {
             Kind::AfcDual(d) => d.forward_from_hair_count(theta_i, n),
             Kind::PhysicalDual(d) => d.forward_from_hair_count(theta_i, n),
             _ => ForwardScatter::none(),
+        }
+    }
+
+    /// The global terms for an expected `n` hairs between the point and a light (a deep
+    /// opacity map's mean count over its footprint): expectations over a Poisson count. Without
+    /// multiple scattering only the direct fraction δ = e^−n is used, the same visibility as
+    /// with it.
+    pub fn forward_from_expected_count(&self, theta_i: f32, n: f32) -> ForwardScatter {
+        match &self.kind {
+            Kind::AfcDual(d) => d.forward_from_expected_count(theta_i, n),
+            Kind::PhysicalDual(d) => d.forward_from_expected_count(theta_i, n),
+            _ => crate::dual::direct_only(n),
+        }
+    }
+
+    /// How this hair shadows a diffuse surface (the head) behind it: the direct fraction plus,
+    /// with multiple scattering, the light the hairs scatter forward (computed once: a
+    /// quadrature over inclinations).
+    pub fn surface_shadow(&self) -> SurfaceShadow {
+        match &self.kind {
+            Kind::AfcDual(d) => d.surface_shadow(),
+            Kind::PhysicalDual(d) => d.surface_shadow(),
+            _ => SurfaceShadow::DIRECT_ONLY,
         }
     }
 
@@ -189,6 +229,24 @@ impl Shader {
         }
     }
 
+    /// [`Shader::forward_from_expected_count`] for an expected `n` hairs in front of the light
+    /// ω_i followed by [`Shader::eval`], in one call: the renderer's.
+    #[inline]
+    pub fn eval_expected_count(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        strand: u32,
+        h: f32,
+        n: f32,
+    ) -> ShadeSample {
+        match &self.kind {
+            Kind::AfcDual(d) => Self::from_dual(&d.eval_expected_count(wo, wi, strand, n)),
+            Kind::PhysicalDual(d) => Self::from_physical_dual(&d.eval_expected_count(wo, wi, h, n)),
+            _ => self.eval(wo, wi, strand, h, &crate::dual::direct_only(n)),
+        }
+    }
+
     fn from_dual(s: &DualSample) -> ShadeSample {
         ShadeSample {
             r: s.single.r,
@@ -210,7 +268,7 @@ impl Shader {
 
     /// The parts of P for ω_o (toward the viewer) and ω_i (toward the light) in the fiber
     /// frame. `strand` picks the AFC glint angle, `h` the physical offset across the fiber;
-    /// `fs` is ignored without multiple scattering.
+    /// without multiple scattering only `fs.delta` is used (single scattering × δ).
     #[inline]
     pub fn eval(
         &self,
@@ -230,9 +288,12 @@ impl Shader {
                     glint: s.glint,
                     ..Default::default()
                 }
+                .shadowed(fs.delta)
             }
             Kind::AfcDual(d) => Self::from_dual(&d.eval(wo, wi, strand, fs)),
-            Kind::Physical(p) => ShadeSample::from_physical(&PhysicalHair::new(p, h).eval(wo, wi)),
+            Kind::Physical(p) => {
+                ShadeSample::from_physical(&PhysicalHair::new(p, h).eval(wo, wi)).shadowed(fs.delta)
+            }
             Kind::PhysicalDual(d) => Self::from_physical_dual(&d.eval(wo, wi, h, fs)),
         }
     }
