@@ -28,6 +28,18 @@ const MIN_WEIGHT: f32 = 1.0 / 512.0;
 /// Compositing stops once the remaining transmittance falls below this.
 const OPAQUE: f32 = 1e-4;
 
+/// Gauss–Legendre nodes on [−1, 1] with weights summing to 1 (8 points).
+const H_NODES: [(f32, f32); 8] = [
+    (-0.960_289_9, 0.050_614_27),
+    (-0.796_666_5, 0.111_190_52),
+    (-0.525_532_4, 0.156_853_32),
+    (-0.183_434_64, 0.181_341_89),
+    (0.183_434_64, 0.181_341_89),
+    (0.525_532_4, 0.156_853_32),
+    (0.796_666_5, 0.111_190_52),
+    (0.960_289_9, 0.050_614_27),
+];
+
 /// Internal knobs beyond [`RenderSettings`].
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Quality {
@@ -152,30 +164,25 @@ impl<'a> Shading<'a> {
             let s = if self.physical && h_half > 0.05 {
                 let theta_i = wi_fiber.x.clamp(-1.0, 1.0).asin();
                 let fs = shader.forward_from_expected_count(theta_i, l.n);
-                // Two-point quadrature over the covered interval [h − h_half, h + h_half]
+                // Gauss–Legendre quadrature over the covered interval [h − h_half, h + h_half]
                 // (deterministic: a random h per fragment made the physical model sparkle).
-                let a = shader.eval(
-                    wo_fiber,
-                    wi_fiber,
-                    ctx.strand,
-                    (h - 0.5 * h_half).clamp(-1.0, 1.0),
-                    &fs,
-                );
-                let b = shader.eval(
-                    wo_fiber,
-                    wi_fiber,
-                    ctx.strand,
-                    (h + 0.5 * h_half).clamp(-1.0, 1.0),
-                    &fs,
-                );
-                ShadeSample {
-                    r: 0.5 * (a.r + b.r),
-                    tt: 0.5 * (a.tt + b.tt),
-                    trt: 0.5 * (a.trt + b.trt),
-                    glint: 0.5 * (a.glint + b.glint),
-                    back: 0.5 * (a.back + b.back),
-                    forward: 0.5 * (a.forward + b.forward),
+                let mut acc = ShadeSample::default();
+                for (x, w) in H_NODES {
+                    let s = shader.eval(
+                        wo_fiber,
+                        wi_fiber,
+                        ctx.strand,
+                        (h + x * h_half).clamp(-1.0, 1.0),
+                        &fs,
+                    );
+                    acc.r += s.r * w;
+                    acc.tt += s.tt * w;
+                    acc.trt += s.trt * w;
+                    acc.glint += s.glint * w;
+                    acc.back += s.back * w;
+                    acc.forward += s.forward * w;
                 }
+                acc
             } else {
                 // The global term and the evaluation share their angles and table lookup.
                 shader.eval_expected_count(wo_fiber, wi_fiber, ctx.strand, h, l.n)

@@ -560,6 +560,49 @@ fn back_scatter_terms_rgb(
     (big_a, delta, lead * ratio)
 }
 
+/// Δ_b and σ_b of the back-scattering paths of the same layered model summed exactly, for
+/// the physical model (one channel per lane; A_b as published, which is that sum already).
+///
+/// Zinke's A_b sums two families of paths: one backward event with 2k forward events (k in,
+/// k out), weight ā_b x^k for x = ā_f², and three backward events with 2u forward events,
+/// weight ā_b³ C(u + 1, 2) x^u. The published Δ_b and σ_b count two forward events per path
+/// whatever x is, but the mean count is 2 / (1 − x) and 2 (1 + 2x) / (1 − x): light hair
+/// (ā_f → 1) back-scatters through many hairs, its lobe shifted and widened by each. Here a
+/// path of m forward and b backward events has mean `m ᾱ_f + b ᾱ_b` and variance
+/// `m β̄_f² + b β̄_b²`; the families' counts m have the moments above (variances 4x / (1 − x)²
+/// and 12x / (1 − x)²), and Δ_b, σ_b² are the mean and variance of that mixture.
+#[inline]
+fn path_series_shift_width(
+    a_f: Vec3A,
+    a_b: Vec3A,
+    alpha_f: Vec3A,
+    alpha_b: Vec3A,
+    beta_f2: Vec3A,
+    beta_b2: Vec3A,
+) -> (Vec3A, Vec3A) {
+    let af = a_f.max(Vec3A::ZERO).min(Vec3A::splat(A_MAX));
+    let ab = a_b.max(Vec3A::ZERO).min(Vec3A::ONE - af);
+    let bf2 = beta_f2.max(Vec3A::ZERO);
+    let bb2 = beta_b2.max(Vec3A::ZERO);
+    let x = af * af;
+    let inv = (Vec3A::ONE - x).recip();
+    // Family weights without their common factor ā_b x / (1 − x): 1 and ā_b² / (1 − x)².
+    let w1 = Vec3A::ONE;
+    let w3 = ab * ab * inv * inv;
+    let m1 = 2.0 * inv;
+    let m3 = 2.0 * (Vec3A::ONE + 2.0 * x) * inv;
+    let var_m1 = 4.0 * x * inv * inv;
+    let var_m3 = 12.0 * x * inv * inv;
+    let mean1 = m1 * alpha_f + alpha_b;
+    let mean3 = m3 * alpha_f + 3.0 * alpha_b;
+    let var1 = m1 * bf2 + bb2 + var_m1 * alpha_f * alpha_f;
+    let var3 = m3 * bf2 + 3.0 * bb2 + var_m3 * alpha_f * alpha_f;
+    let w = w1 + w3;
+    let mean = (w1 * mean1 + w3 * mean3) / w;
+    let second = (w1 * (var1 + mean1 * mean1) + w3 * (var3 + mean3 * mean3)) / w;
+    (mean, (second - mean * mean).max(Vec3A::ZERO).sqrt())
+}
+
 /// Smallest variance of a back-scattering lobe after narrowing: (0.5°)².
 const MIN_BACK_VAR: f32 = (0.5 * PI / 180.0) * (0.5 * PI / 180.0);
 
@@ -765,7 +808,7 @@ impl DualAfc {
         let rows: Vec<BackForward> = (0..TABLE_SIZE)
             .map(|k| {
                 let t = self.attenuations_of(self.tables.longitudinal[k]);
-                BackForward::of(&with_back_terms(t, self.d_b), Some(&self.adjust))
+                BackForward::of(&with_back_terms(t, self.d_b, BackSeries::Published), Some(&self.adjust))
             })
             .collect();
         self.per_theta = Some(rows.into());
@@ -787,7 +830,7 @@ impl DualAfc {
                 rows[i].lerp(&rows[i + 1], t)
             }
             _ => BackForward::of(
-                &with_back_terms(self.attenuations(theta_i), self.d_b),
+                &with_back_terms(self.attenuations(theta_i), self.d_b, BackSeries::Published),
                 adjust,
             ),
         }
@@ -821,7 +864,7 @@ impl DualAfc {
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
     #[inline]
     pub fn terms(&self, theta_i: f32) -> DualTerms {
-        with_back_terms(self.attenuations(theta_i), self.d_b).into()
+        with_back_terms(self.attenuations(theta_i), self.d_b, BackSeries::Published).into()
     }
 
     /// How this hair shadows a diffuse surface behind it (ā_f averaged over inclinations).
@@ -924,7 +967,16 @@ impl DualAfc {
                 shift: self.shift[k],
                 var: self.var[k],
             });
-            let (back, forward) = assemble(&a, &bf, &g, back_width, self.d_f, self.d_b, &lobes);
+            let (back, forward) = assemble(
+                &a,
+                &bf,
+                &g,
+                back_width,
+                self.d_f,
+                self.d_b,
+                &lobes,
+                Spread::UnitHeight,
+            );
             out.back = back;
             out.forward = forward;
         }
@@ -987,12 +1039,26 @@ fn from_moments(m: [Vec3A; 6], mode: Normalization) -> Terms {
     }
 }
 
+/// Which Δ_b and σ_b the back scattering uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BackSeries {
+    /// Zinke's published approximations (model.md §4; the AFC look and the eval contract).
+    Published,
+    /// The same path series summed exactly ([`path_series_shift_width`]; the physical model).
+    Summed,
+}
+
 /// `t` with A_b, Δ_b, σ_b filled in per channel.
 #[inline]
-fn with_back_terms(mut t: Terms, d_b: f32) -> Terms {
-    let (a, d, s) = back_scatter_terms_rgb(
+fn with_back_terms(mut t: Terms, d_b: f32, series: BackSeries) -> Terms {
+    let (a, mut d, mut s) = back_scatter_terms_rgb(
         t.a_f, t.a_b, t.alpha_f, t.alpha_b, t.beta_f2, t.beta_b2, d_b,
     );
+    if series == BackSeries::Summed {
+        (d, s) = path_series_shift_width(
+            t.a_f, t.a_b, t.alpha_f, t.alpha_b, t.beta_f2, t.beta_b2,
+        );
+    }
     t.big_a_b = a;
     t.delta_b = d;
     t.sigma_b = s;
@@ -1197,6 +1263,17 @@ struct ScatterLobe {
     var: f32,
 }
 
+/// How the forward-scattering lobes widen by the spread σ_f² of the light that reached the point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Spread {
+    /// The seed's `M_X^G = g'(θ_h − α_X, β_X² + σ_f²)`: unit height, so the lobe's energy grows
+    /// with the spread (the AFC look, as the seed's pseudo code writes it).
+    UnitHeight,
+    /// Zinke's unit-area `g`: the widened lobe keeps its energy, `g'` scaled by
+    /// `β_X / sqrt(β_X² + σ_f²)` (the physical model, which must conserve energy).
+    UnitArea,
+}
+
 /// The back and forward scattering parts of P (model.md §4) given the factors at θ_i and the
 /// forward-scattering lobes. The three channels go side by side in SIMD lanes (one division,
 /// square root and batch of exponentials per Gaussian, not one per channel).
@@ -1209,6 +1286,7 @@ fn assemble(
     d_f: f32,
     d_b: f32,
     lobes: &[ScatterLobe],
+    spread: Spread,
 ) -> (Rgb, Rgb) {
     use crate::lanes::gauss3;
     // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
@@ -1235,9 +1313,14 @@ fn assemble(
         for lobe in lobes {
             let d = a.theta_h - lobe.shift;
             let h = Vec3A::splat(-0.5 * d * d);
-            // Unit-height g'(θ_h − α_X, β_X² + σ_f²).
-            let arg = h / (Vec3A::splat(lobe.var) + sf2).max(Vec3A::splat(MIN_VAR));
-            sum += lobe.weight * gauss3(arg);
+            // Unit-height g'(θ_h − α_X, β_X² + σ_f²), or its unit-area form.
+            let widened = (Vec3A::splat(lobe.var) + sf2).max(Vec3A::splat(MIN_VAR));
+            let arg = h / widened;
+            let height = match spread {
+                Spread::UnitHeight => Vec3A::ONE,
+                Spread::UnitArea => (Vec3A::splat(lobe.var.max(MIN_VAR)) / widened).sqrt(),
+            };
+            sum += lobe.weight * height * gauss3(arg);
         }
         forward = sum * bf.forward_weight * through * (d_f * k);
     }
@@ -1553,7 +1636,7 @@ impl PhysicalDual {
 
     /// Every per-channel dual-scattering quantity at the incident inclination `theta_i`.
     pub fn terms(&self, theta_i: f32) -> DualTerms {
-        with_back_terms(self.attenuations(theta_i), self.d_b).into()
+        with_back_terms(self.attenuations(theta_i), self.d_b, BackSeries::Summed).into()
     }
 
     /// How this hair shadows a diffuse surface behind it (ā_f averaged over inclinations).
@@ -1611,7 +1694,7 @@ impl PhysicalDual {
             };
         }
         if g.has_direct || g.has_scatter {
-            let t = with_back_terms(self.attenuations(a.theta_i), self.d_b);
+            let t = with_back_terms(self.attenuations(a.theta_i), self.d_b, BackSeries::Summed);
             let bf = BackForward::of(&t, Some(&self.adjust));
             let r = self.tables.row_at(a.theta_i);
             let lobes = [0, 1, 2, 3].map(|p| ScatterLobe {
@@ -1627,6 +1710,7 @@ impl PhysicalDual {
                 self.d_f,
                 self.d_b,
                 &lobes,
+                Spread::UnitArea,
             );
             out.back = back;
             out.forward = forward;
