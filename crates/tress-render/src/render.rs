@@ -10,7 +10,7 @@ use tress_shading::Rgb;
 
 use crate::dom::DeepOpacityMap;
 use crate::ext::{
-    CompiledMaterial, Ellipsoid, Material, MaterialScratch, ShadeSample, Shader, ShadingContext,
+    CompiledMaterial, Ellipsoid, MaterialScratch, ShadeSample, Shader, ShadingContext,
     StrandSet, SurfaceShadow, TableCache,
 };
 use crate::geom::{
@@ -27,18 +27,6 @@ const MIN_COVERAGE: f32 = 1.0 / 4096.0;
 const MIN_WEIGHT: f32 = 1.0 / 512.0;
 /// Compositing stops once the remaining transmittance falls below this.
 const OPAQUE: f32 = 1e-4;
-
-/// Gauss–Legendre nodes on [−1, 1] with weights summing to 1 (8 points).
-const H_NODES: [(f32, f32); 8] = [
-    (-0.960_289_9, 0.050_614_27),
-    (-0.796_666_5, 0.111_190_52),
-    (-0.525_532_4, 0.156_853_32),
-    (-0.183_434_64, 0.181_341_89),
-    (0.183_434_64, 0.181_341_89),
-    (0.525_532_4, 0.156_853_32),
-    (0.796_666_5, 0.111_190_52),
-    (0.960_289_9, 0.050_614_27),
-];
 
 /// Internal knobs beyond [`RenderSettings`].
 #[derive(Clone, Copy, Debug)]
@@ -66,8 +54,6 @@ pub(crate) struct Shading<'a> {
     material: &'a CompiledMaterial,
     constant: Option<Shader>,
     cache: &'a TableCache,
-    /// The physical model depends on h: average it over the covered part of the fiber.
-    physical: bool,
     /// How the hair shadows the head: the material's (at the default shading context, for a
     /// varying one).
     head_shadow: SurfaceShadow,
@@ -112,7 +98,6 @@ impl<'a> Shading<'a> {
         } else {
             None
         };
-        let physical = matches!(material.template(), Material::Physical { .. });
         let head_shadow = match &constant {
             Some(s) => s.surface_shadow(),
             None => {
@@ -125,7 +110,6 @@ impl<'a> Shading<'a> {
             material,
             constant,
             cache,
-            physical,
             head_shadow,
         }
     }
@@ -160,33 +144,9 @@ impl<'a> Shading<'a> {
             if l.irradiance.max_element() <= 0.0 {
                 continue;
             }
-            let wi_fiber = l.wi_fiber;
-            let s = if self.physical && h_half > 0.05 {
-                let theta_i = wi_fiber.x.clamp(-1.0, 1.0).asin();
-                let fs = shader.forward_from_expected_count(theta_i, l.n);
-                // Gauss–Legendre quadrature over the covered interval [h − h_half, h + h_half]
-                // (deterministic: a random h per fragment made the physical model sparkle).
-                let mut acc = ShadeSample::default();
-                for (x, w) in H_NODES {
-                    let s = shader.eval(
-                        wo_fiber,
-                        wi_fiber,
-                        ctx.strand,
-                        (h + x * h_half).clamp(-1.0, 1.0),
-                        &fs,
-                    );
-                    acc.r += s.r * w;
-                    acc.tt += s.tt * w;
-                    acc.trt += s.trt * w;
-                    acc.glint += s.glint * w;
-                    acc.back += s.back * w;
-                    acc.forward += s.forward * w;
-                }
-                acc
-            } else {
-                // The global term and the evaluation share their angles and table lookup.
-                shader.eval_expected_count(wo_fiber, wi_fiber, ctx.strand, h, l.n)
-            };
+            // The physical model is averaged over the covered part of the fiber
+            // (deterministic: a random h per fragment made it sparkle).
+            let s = shader.eval_covered(wo_fiber, l.wi_fiber, ctx.strand, (h, h_half), l.n);
             let e = l.irradiance;
             out.r += s.r * e;
             out.tt += s.tt * e;

@@ -14,7 +14,7 @@ use crate::afc::{
 };
 use crate::energy::{normalization_scale, AzimuthalIntegrals, LobeShapes, Normalization};
 use crate::frame::PairAngles;
-use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
+use crate::physical::{PhysicalFarField, PhysicalHair, PhysicalParams, PhysicalSample};
 use crate::{check_finite, check_finite_rgb, ParamError, Rgb};
 use glam::{Vec3, Vec3A};
 use serde::{Deserialize, Serialize, Serializer};
@@ -372,6 +372,42 @@ const CACHE_CAPACITY: usize = 4096;
 pub struct TableCache {
     map: RwLock<HashMap<ShapeKey, Arc<LobeTables>>>,
     physical: RwLock<HashMap<[u32; 7], Arc<PhysicalTables>>>,
+    far: RwLock<HashMap<[u32; 7], Arc<PhysicalFarField>>>,
+}
+
+/// A physical parameter set as a map key (−0 folded into +0).
+fn physical_key(p: &PhysicalParams) -> [u32; 7] {
+    [
+        p.sigma_a.x,
+        p.sigma_a.y,
+        p.sigma_a.z,
+        p.eta,
+        p.beta_m,
+        p.beta_n,
+        p.alpha_deg,
+    ]
+    .map(|v| (v + 0.0).to_bits())
+}
+
+/// The entry of `key` in `map`, built by `build` on first use (the map starts afresh at
+/// [`CACHE_CAPACITY`] entries).
+fn cached<K: std::hash::Hash + Eq, T>(
+    map: &RwLock<HashMap<K, Arc<T>>>,
+    key: K,
+    build: impl FnOnce() -> T,
+) -> Arc<T> {
+    {
+        let m = map.read().unwrap_or_else(|e| e.into_inner());
+        if let Some(t) = m.get(&key) {
+            return Arc::clone(t);
+        }
+    }
+    let value = Arc::new(build());
+    let mut m = map.write().unwrap_or_else(|e| e.into_inner());
+    if m.len() >= CACHE_CAPACITY {
+        m.clear();
+    }
+    Arc::clone(m.entry(key).or_insert(value))
 }
 
 impl TableCache {
@@ -382,45 +418,17 @@ impl TableCache {
 
     /// The tables of the lobe shapes of `p`, built on first use.
     pub fn get(&self, p: &AfcParams) -> Arc<LobeTables> {
-        let key = ShapeKey::of(p);
-        {
-            let map = self.map.read().unwrap_or_else(|e| e.into_inner());
-            if let Some(t) = map.get(&key) {
-                return Arc::clone(t);
-            }
-        }
-        let tables = Arc::new(LobeTables::build(p));
-        let mut map = self.map.write().unwrap_or_else(|e| e.into_inner());
-        if map.len() >= CACHE_CAPACITY {
-            map.clear();
-        }
-        Arc::clone(map.entry(key).or_insert(tables))
+        cached(&self.map, ShapeKey::of(p), || LobeTables::build(p))
     }
 
     /// The physical dual-scattering tables of `p`, built on first use.
     pub fn get_physical(&self, p: &PhysicalParams) -> Arc<PhysicalTables> {
-        let key = [
-            p.sigma_a.x,
-            p.sigma_a.y,
-            p.sigma_a.z,
-            p.eta,
-            p.beta_m,
-            p.beta_n,
-            p.alpha_deg,
-        ]
-        .map(|v| (v + 0.0).to_bits());
-        {
-            let map = self.physical.read().unwrap_or_else(|e| e.into_inner());
-            if let Some(t) = map.get(&key) {
-                return Arc::clone(t);
-            }
-        }
-        let tables = Arc::new(PhysicalTables::build(p));
-        let mut map = self.physical.write().unwrap_or_else(|e| e.into_inner());
-        if map.len() >= CACHE_CAPACITY {
-            map.clear();
-        }
-        Arc::clone(map.entry(key).or_insert(tables))
+        cached(&self.physical, physical_key(p), || PhysicalTables::build(p))
+    }
+
+    /// The far field (the average over the fiber) of `p`, built on first use.
+    pub fn get_far_field(&self, p: &PhysicalParams) -> Arc<PhysicalFarField> {
+        cached(&self.far, physical_key(p), || PhysicalFarField::build(p))
     }
 
     /// Number of lobe shapes held.
@@ -1571,6 +1579,8 @@ impl PhysicalTables {
 #[derive(Clone, Debug)]
 pub struct PhysicalDual {
     params: PhysicalParams,
+    /// The far field, for shading many points ([`PhysicalDual::with_far_field`]).
+    far: Option<Arc<PhysicalFarField>>,
     tables: Arc<PhysicalTables>,
     adjust: Adjust,
     d_f: f32,
@@ -1616,6 +1626,7 @@ impl PhysicalDual {
     ) -> Self {
         PhysicalDual {
             params: *p,
+            far: None,
             tables,
             adjust: Adjust::of(multiple),
             d_f: multiple.d_f,
@@ -1627,6 +1638,12 @@ impl PhysicalDual {
     /// The tables in use.
     pub fn tables(&self) -> &PhysicalTables {
         &self.tables
+    }
+
+    /// With the far field of its fiber from `cache`, for averages over the whole fiber.
+    pub fn with_far_field(mut self, cache: &TableCache) -> Self {
+        self.far = Some(cache.get_far_field(&self.params));
+        self
     }
 
     fn attenuations(&self, theta_i: f32) -> Terms {
@@ -1682,13 +1699,41 @@ impl PhysicalDual {
         self.eval(wo, wi, h, &fs)
     }
 
+    /// [`PhysicalDual::eval_expected_count`] with the physical lobes averaged over the covered
+    /// part `[h − h_half, h + h_half]` of the fiber ([`crate::physical::average_over`]).
+    pub fn eval_covered_expected_count(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        h: f32,
+        h_half: f32,
+        n: f32,
+    ) -> PhysicalDualSample {
+        let fs = self.forward_from_expected_count(PairAngles::of(wo, wi).theta_i, n);
+        self.eval_with(wo, wi, &fs, || {
+            crate::physical::average_over(&self.params, self.far.as_deref(), wo, wi, h, h_half)
+        })
+    }
+
     /// P of one light at offset `h`: physical lobes × δ plus back and forward scattering.
     pub fn eval(&self, wo: Vec3, wi: Vec3, h: f32, fs: &ForwardScatter) -> PhysicalDualSample {
+        self.eval_with(wo, wi, fs, || PhysicalHair::new(&self.params, h).eval(wo, wi))
+    }
+
+    /// P of one light with the physical lobes from `single` (asked for only when direct light
+    /// arrives).
+    fn eval_with(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        fs: &ForwardScatter,
+        single: impl FnOnce() -> PhysicalSample,
+    ) -> PhysicalDualSample {
         let a = PairAngles::of(wo, wi);
         let g = Globals::of(fs);
         let mut out = PhysicalDualSample::default();
         if g.has_direct {
-            let s = PhysicalHair::new(&self.params, h).eval(wo, wi);
+            let s = single();
             out.single = PhysicalSample {
                 lobes: s.lobes.map(|l| l * g.delta),
             };

@@ -7,7 +7,8 @@ use crate::dual::{
     AfcMaterial, DualAfc, DualSample, DualTerms, ForwardScatter, MultipleParams, PhysicalDual,
     PhysicalDualSample, SurfaceShadow, TableCache,
 };
-use crate::physical::{PhysicalHair, PhysicalParams, PhysicalSample};
+use crate::physical::{PhysicalFarField, PhysicalHair, PhysicalParams, PhysicalSample};
+use std::sync::Arc;
 use crate::{ParamError, Rgb};
 use glam::Vec3;
 
@@ -119,7 +120,8 @@ impl ShadeSample {
 enum Kind {
     Afc(PreparedAfc),
     AfcDual(Box<DualAfc>),
-    Physical(PhysicalParams),
+    /// The fiber and, for a material shading many points, its far field.
+    Physical(PhysicalParams, Option<Arc<PhysicalFarField>>),
     PhysicalDual(Box<PhysicalDual>),
 }
 
@@ -139,7 +141,7 @@ impl Shader {
                 Some(mp) => Kind::AfcDual(Box::new(DualAfc::new(&a.single, mp, cache))),
             },
             Material::Physical { params, multiple } => match multiple {
-                None => Kind::Physical(*params),
+                None => Kind::Physical(*params, None),
                 Some(mp) => {
                     Kind::PhysicalDual(Box::new(PhysicalDual::with_cache(params, mp, cache)))
                 }
@@ -151,10 +153,13 @@ impl Shader {
     /// [`Shader::new`] for a material that shades many points (a constant material over a
     /// whole image): the AFC dual scattering also tabulates its per-inclination terms
     /// ([`DualAfc::tabulated`]), which costs microseconds once and saves time on every light
-    /// of every point.
+    /// of every point; the physical model gets its far field ([`PhysicalFarField`], from the
+    /// cache), which turns an average over the fiber into one evaluation.
     pub fn for_many_points(m: &Material, cache: &TableCache) -> Self {
         let kind = match Self::new(m, cache).kind {
             Kind::AfcDual(d) => Kind::AfcDual(Box::new(d.tabulated())),
+            Kind::Physical(p, _) => Kind::Physical(p, Some(cache.get_far_field(&p))),
+            Kind::PhysicalDual(d) => Kind::PhysicalDual(Box::new(d.with_far_field(cache))),
             other => other,
         };
         Shader { kind }
@@ -229,8 +234,32 @@ impl Shader {
         }
     }
 
+    /// [`Shader::eval_expected_count`] with the physical model averaged over the covered part
+    /// `[h − h_half, h + h_half]` of the fiber ([`crate::physical::average_over`]: the far field
+    /// for the whole fiber); AFC materials do not depend on h. The renderer's call.
+    #[inline]
+    pub fn eval_covered(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        strand: u32,
+        (h, h_half): (f32, f32),
+        n: f32,
+    ) -> ShadeSample {
+        match &self.kind {
+            Kind::Physical(p, far) => {
+                let s = crate::physical::average_over(p, far.as_deref(), wo, wi, h, h_half);
+                ShadeSample::from_physical(&s).shadowed(crate::dual::direct_only(n).delta)
+            }
+            Kind::PhysicalDual(d) => {
+                Self::from_physical_dual(&d.eval_covered_expected_count(wo, wi, h, h_half, n))
+            }
+            _ => self.eval_expected_count(wo, wi, strand, h, n),
+        }
+    }
+
     /// [`Shader::forward_from_expected_count`] for an expected `n` hairs in front of the light
-    /// ω_i followed by [`Shader::eval`], in one call: the renderer's.
+    /// ω_i followed by [`Shader::eval`], in one call.
     #[inline]
     pub fn eval_expected_count(
         &self,
@@ -291,7 +320,7 @@ impl Shader {
                 .shadowed(fs.delta)
             }
             Kind::AfcDual(d) => Self::from_dual(&d.eval(wo, wi, strand, fs)),
-            Kind::Physical(p) => {
+            Kind::Physical(p, _) => {
                 ShadeSample::from_physical(&PhysicalHair::new(p, h).eval(wo, wi)).shadowed(fs.delta)
             }
             Kind::PhysicalDual(d) => Self::from_physical_dual(&d.eval(wo, wi, h, fs)),

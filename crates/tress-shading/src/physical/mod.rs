@@ -26,6 +26,10 @@
 //! - P is computed without pbrt's division by |ω_i.z|, so ω_i.z = 0 gives the continuous value;
 //! - h is clamped to [−1, 1] and η to at least [`ETA_MIN`].
 
+mod far;
+
+pub use far::{average_over, PhysicalFarField};
+
 use crate::lanes;
 use crate::{check_finite, ParamError, Rgb};
 use glam::{Vec3, Vec3A};
@@ -629,6 +633,14 @@ impl PhysicalHair {
         Some(PhysicalSampled { wi, p: pv, pdf })
     }
 
+    /// The logistic trimmed to [−π, π] (N_p about its center) at `d` wrapped to [−π, π].
+    fn trimmed_logistic(&self, d: f32) -> f32 {
+        let dw = (d - TWO_PI * (d / TWO_PI).round()).clamp(-PI, PI);
+        let en = (-dw.abs() * self.inv_s).exp();
+        let q = 1.0 + en;
+        en * self.np_norm / (q * q)
+    }
+
     /// Inverse CDF of the logistic trimmed to [−π, π].
     #[inline]
     fn sample_trimmed_logistic(&self, u: f32) -> f32 {
@@ -687,18 +699,11 @@ impl PhysicalHair {
         [g, 2.0 * gamma_t + g + PI, 4.0 * gamma_t + g + TWO_PI]
     }
 
+    /// M_p of the four lobes as `e^x[l] · mul[l]` (the exponentials left to the caller, which
+    /// batches them), lane by lane; the scale tilt rotates θ_o by −2α (R), +α (TT), +4α (TRT)
+    /// through pbrt's double-angle terms, and not for the residual.
     #[inline(always)]
-    fn terms(&self, wo: Vec3, wi: Vec3) -> Terms {
-        let sin_o = wo.x;
-        let cos_o = safe_sqrt(1.0 - sin_o * sin_o);
-        let sin_i = wi.x;
-        let cos_i = safe_sqrt(1.0 - sin_i * sin_i);
-        // φ = φ_i − φ_o in one atan2 of the azimuthal cross and dot products.
-        let phi = lanes::atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z);
-        let geo = self.outgoing(sin_o, cos_o);
-
-        // M_p of the four lobes, lane by lane; the scale tilt rotates θ_o by −2α (R),
-        // +α (TT), +4α (TRT) through pbrt's double-angle terms, and not for the residual.
+    fn mp_exponents(&self, sin_o: f32, cos_o: f32, sin_i: f32, cos_i: f32) -> ([f32; 4], [f32; 4]) {
         let mut cc = [0.0f32; 4];
         let mut ss = [0.0f32; 4];
         let mut a = [0.0f32; 4];
@@ -716,10 +721,7 @@ impl PhysicalHair {
             larg[l] = if a[l] > 12.0 { a[l] } else { i0[l] };
         }
         let lg = lanes::ln(larg);
-
-        // One batch of exponentials, lanes 0..4: M_p's exponent; 4..7: the logistics'
-        // e^(−|Δφ|/s); 8..11: −σ_a·path for T per channel.
-        let mut x = [0.0f32; 12];
+        let mut x = [0.0f32; 4];
         let mut mul = [0.0f32; 4];
         for l in 0..4 {
             let iv = self.inv_v[l];
@@ -732,6 +734,24 @@ impl PhysicalHair {
             x[l] = if log_form { log_e } else { -ss[l] * iv };
             mul[l] = if log_form { 1.0 } else { i0[l] * self.mp_k[l] };
         }
+        (x, mul)
+    }
+
+    #[inline(always)]
+    fn terms(&self, wo: Vec3, wi: Vec3) -> Terms {
+        let sin_o = wo.x;
+        let cos_o = safe_sqrt(1.0 - sin_o * sin_o);
+        let sin_i = wi.x;
+        let cos_i = safe_sqrt(1.0 - sin_i * sin_i);
+        // φ = φ_i − φ_o in one atan2 of the azimuthal cross and dot products.
+        let phi = lanes::atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z);
+        let geo = self.outgoing(sin_o, cos_o);
+
+        // One batch of exponentials, lanes 0..4: M_p's exponent; 4..7: the logistics'
+        // e^(−|Δφ|/s); 8..11: −σ_a·path for T per channel.
+        let (mx, mul) = self.mp_exponents(sin_o, cos_o, sin_i, cos_i);
+        let mut x = [0.0f32; 12];
+        x[..4].copy_from_slice(&mx);
         let phis = self.phi_p(geo.gamma_t);
         for l in 0..3 {
             let d = phi - phis[l];
