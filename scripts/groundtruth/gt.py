@@ -10,8 +10,10 @@ strands, camera, lights and physical material, and the metrics that compare them
   gt.py ref [NAME...] [--spp 512] renders NAME/ref.exr with Mitsuba and records how in NAME/ref.json
   gt.py noise [NAME...]           renders Mitsuba at 16 and 64 spp (other seeds), measures them against
                                   the reference and their time, into NAME/mitsuba.json
-  gt.py compare [NAME...]         renders each scene with tress, prints the metrics against the reference
-                                  and against Mitsuba at 16/64 spp, and the speed at equal error
+  gt.py compare [NAME...] [--record]
+                                  renders each scene with tress, prints the metrics against the reference
+                                  and against Mitsuba at 16/64 spp, and the speed at equal error; --record
+                                  writes them to NAME/tress.json, the bounds tests/groundtruth.rs holds
   gt.py metrics A.exr B.exr       the metrics of A against the reference B, one JSON line
 
 NAME defaults to every scene. Options: --tress BIN (default target/release/tress), --work DIR (default: a
@@ -252,6 +254,8 @@ def compare(a, cfg):
         if s['groom']['kind'] == 'head' and not os.path.exists(hair_path(s, a.work)):
             a.names = [s['name']]; make(a, cfg)
         img, t = tress_render(a, s); m = metrics(img, r)
+        if a.record:
+            json.dump(dict(m, seconds=round(t, 2)), open(os.path.join(d, 'tress.json'), 'w'), indent=1)
         print('%s%s  (tress %.2f s)' % (s['name'], ' [held out]' if s.get('held_out') else '', t))
         print('  tress      ' + fmt(m))
         mj = os.path.join(d, 'mitsuba.json')
@@ -276,6 +280,8 @@ def main():
     ap.add_argument('cmd', choices=['make', 'ref', 'noise', 'compare', 'metrics'])
     ap.add_argument('names', nargs='*')
     ap.add_argument('--spp', type=int, default=512)
+    ap.add_argument('--record', action='store_true',
+                    help='compare: write each scene\'s metrics to NAME/tress.json (the bounds of tests/groundtruth.rs)')
     ap.add_argument('--tress', default=os.path.join(REPO, 'target', 'release', 'tress'))
     ap.add_argument('--work', default=os.path.join(tempfile.gettempdir(), 'tress-groundtruth'))
     a = ap.parse_args(); cfg = load_scenes()

@@ -865,11 +865,34 @@ struct ShadePoint {
 }
 
 /// What a pixel composites besides the hair lobes.
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct PixelBase {
-    head: Rgb,
+    /// Where the head's lights start in `TilePoints::head_lights` ([`NO_HEAD`]: no head seen).
+    head_at: u32,
     alpha: f32,
     depth: f32,
+}
+
+impl Default for PixelBase {
+    fn default() -> Self {
+        PixelBase {
+            head_at: NO_HEAD,
+            alpha: 0.0,
+            depth: 0.0,
+        }
+    }
+}
+
+/// `PixelBase::head_at` of a pixel that shows no head.
+const NO_HEAD: u32 = u32::MAX;
+
+/// One light on the head seen through a pixel: its unshadowed Lambertian radiance (times the
+/// head's weight in the pixel) and the hairs in front; the material's hair shadows it when
+/// the tile is shaded (its forward scattering depends on the material).
+#[derive(Clone, Copy)]
+struct HeadLight {
+    radiance: Rgb,
+    n: f32,
 }
 
 /// One tile's material-independent shading inputs: the composited head, alpha and depth per
@@ -882,6 +905,8 @@ pub(crate) struct TilePoints {
     points: Vec<ShadePoint>,
     /// `lights_per_point` entries per point.
     lights: Vec<LightAt>,
+    /// One entry per light for each pixel that shows the head.
+    head_lights: Vec<HeadLight>,
 }
 
 impl TilePoints {
@@ -889,6 +914,7 @@ impl TilePoints {
     fn shrink_to_fit(&mut self) {
         self.points.shrink_to_fit();
         self.lights.shrink_to_fit();
+        self.head_lights.shrink_to_fit();
     }
 
     fn bytes(&self) -> usize {
@@ -896,11 +922,12 @@ impl TilePoints {
             + self.ends.len() * 4
             + self.points.len() * std::mem::size_of::<ShadePoint>()
             + self.lights.len() * std::mem::size_of::<LightAt>()
+            + self.head_lights.len() * std::mem::size_of::<HeadLight>()
     }
 }
 
-/// Composites a rasterized tile front to back into its shading inputs: the head is shaded
-/// here (it has no material), each visible hair fragment is located, lit and framed.
+/// Composites a rasterized tile front to back into its shading inputs: the head and each
+/// visible hair fragment are located, lit and framed.
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
 fn gather_tile(
@@ -924,6 +951,7 @@ fn gather_tile(
         ends: vec![0; npx],
         points: Vec::with_capacity(most),
         lights: Vec::with_capacity(most * nl),
+        head_lights: Vec::new(),
     };
     for i in 0..npx {
         // A tile takes milliseconds: a stale preview should not wait for it.
@@ -957,7 +985,8 @@ fn gather_tile(
                     let (Some(e), Some(hh)) = (&p.scene.head, &heads[i]) else {
                         continue;
                     };
-                    out.head += shade_head(p, e, hh.pos) * weight;
+                    out.head_at = tp.head_lights.len() as u32;
+                    head_lights(p, e, hh.pos, weight, &mut tp.head_lights);
                 } else {
                     let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
                     let wo = (view.eye - pos).normalize_or(-view.fwd);
@@ -1007,7 +1036,12 @@ fn shade_points(p: &Prepared, tp: &TilePoints, cancel: &AtomicBool) -> Option<Ti
         .iter()
         .map(|b| PixelOut {
             lobes: ShadeSample::default(),
-            head: b.head,
+            head: if b.head_at == NO_HEAD {
+                Rgb::ZERO
+            } else {
+                let at = b.head_at as usize;
+                shade_head(&p.shading.head_shadow, &tp.head_lights[at..at + nl])
+            },
             alpha: b.alpha,
             depth: b.depth,
         })
@@ -1042,21 +1076,38 @@ fn shade_points(p: &Prepared, tp: &TilePoints, cancel: &AtomicBool) -> Option<Ti
     Some(TileOut { pixels })
 }
 
-/// Lambertian radiance of the head at `pos`, shadowed by the hair in front of each light with
-/// the hair's own visibility (the direct fraction, plus the light it scatters forward).
-fn shade_head(p: &Prepared, e: &Ellipsoid, pos: Vec3) -> Rgb {
+/// Per light, the unshadowed Lambertian radiance of the head at `pos` times `weight` and the
+/// hairs in front, appended to `out` (one entry per light).
+fn head_lights(p: &Prepared, e: &Ellipsoid, pos: Vec3, weight: f32, out: &mut Vec<HeadLight>) {
     let n = ellipsoid_normal(e, pos);
-    let mut out = Rgb::ZERO;
     for (l, dom) in p.scene.lights.iter().zip(p.doms) {
         let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
         let c = n.dot(inc.wi);
-        if c <= 0.0 {
-            continue;
-        }
-        let t = p.shading.head_shadow.transmittance(dom.hair_count(pos));
-        out += p.scene.head_color * std::f32::consts::FRAC_1_PI * inc.irradiance * t * c;
+        out.push(if c <= 0.0 {
+            HeadLight {
+                radiance: Rgb::ZERO,
+                n: 0.0,
+            }
+        } else {
+            HeadLight {
+                radiance: p.scene.head_color
+                    * std::f32::consts::FRAC_1_PI
+                    * inc.irradiance
+                    * (c * weight),
+                n: dom.hair_count(pos),
+            }
+        });
     }
-    out
+}
+
+/// The head's radiance in a pixel: its lights shadowed by the hair in front with the hair's
+/// own visibility (the gaps between hairs, plus the light the hair scatters forward).
+fn shade_head(shadow: &SurfaceShadow, lights: &[HeadLight]) -> Rgb {
+    lights
+        .iter()
+        .filter(|l| l.radiance.max_element() > 0.0)
+        .map(|l| l.radiance * shadow.transmittance(l.n))
+        .sum()
 }
 
 /// Inserts a fragment into a pixel's depth-sorted list of K, merging the overflow (always the

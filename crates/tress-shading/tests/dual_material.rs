@@ -47,16 +47,26 @@ fn afc_shader_matches_the_functions_it_wraps() {
     for (k, (wo, wi, h)) in pairs(500).into_iter().enumerate() {
         let strand = k as u32;
         let th = PairAngles::of(wo, wi).theta_i;
-        // Without multiple scattering the global terms are ignored.
+        // Without multiple scattering only the direct fraction of the global terms is used:
+        // none for an exact count (the eval contract), δ of an expected count.
         let fs = dual_shader.forward_from_hair_count(th, 2.5);
         assert_eq!(
             single_only.forward_from_hair_count(th, 2.5),
             ForwardScatter::none()
         );
-        let s = single_only.eval(wo, wi, strand, h, &fs);
         let p = prepared.eval(wo, wi, strand);
+        let s = single_only.eval(wo, wi, strand, h, &ForwardScatter::none());
         assert_eq!((s.r, s.tt, s.trt, s.glint), (p.r, p.tt, p.trt, p.glint));
         assert_eq!((s.back, s.forward), (Vec3::ZERO, Vec3::ZERO));
+        let partial = ForwardScatter {
+            delta: 0.25,
+            ..fs
+        };
+        let s = single_only.eval(wo, wi, strand, h, &partial);
+        assert_eq!(
+            (s.r, s.tt, s.trt, s.glint),
+            (p.r * 0.25, p.tt * 0.25, p.trt * 0.25, p.glint * 0.25)
+        );
         let s = dual_shader.eval(wo, wi, strand, h, &fs);
         let d = dual.eval(wo, wi, strand, &fs);
         assert_eq!(

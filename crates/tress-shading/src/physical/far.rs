@@ -18,8 +18,9 @@ use crate::Rgb;
 use glam::Vec3;
 use std::f32::consts::PI;
 
-/// Table nodes in sin θ_o over [−1, 1].
-const SIN_NODES: usize = 121;
+/// Table nodes in θ_o over [−π/2, π/2] (1° apart: near grazing, where the lobes change fastest,
+/// nodes even in sin θ_o were 8° apart).
+const THETA_NODES: usize = 181;
 /// Table nodes in |φ| over [0, π] (1° apart).
 const PHI_NODES: usize = 181;
 /// Gauss–Legendre panels of 16 nodes over h ∈ [−1, 1].
@@ -30,9 +31,9 @@ const H_PANELS: usize = 2;
 pub struct PhysicalFarField {
     /// The fiber at h = 0, for M_p (which does not depend on h).
     center: PhysicalHair,
-    /// Ā_pN_p for p = 0, 1, 2 (RGB, nine floats) at node `[sin θ_o][|φ|]`.
+    /// Ā_pN_p for p = 0, 1, 2 (RGB, nine floats) at node `[θ_o][|φ|]`.
     lobes: Vec<[f32; 9]>,
-    /// Ā_3 per sin θ_o node.
+    /// Ā_3 per θ_o node.
     residual: Vec<Rgb>,
 }
 
@@ -44,12 +45,12 @@ impl PhysicalFarField {
             .map(|(h, w)| (PhysicalHair::new(p, h as f32), 0.5 * w as f32))
             .collect();
         let center = PhysicalHair::new(p, 0.0);
-        let mut lobes = vec![[0.0f32; 9]; SIN_NODES * PHI_NODES];
-        let mut residual = vec![Vec3::ZERO; SIN_NODES];
+        let mut lobes = vec![[0.0f32; 9]; THETA_NODES * PHI_NODES];
+        let mut residual = vec![Vec3::ZERO; THETA_NODES];
         let mut logistic = [0.0f32; PHI_NODES];
-        for k in 0..SIN_NODES {
+        for k in 0..THETA_NODES {
             // Directions exactly along the fiber are degenerate; stay just inside.
-            let sin_o = (sin_node(k)).clamp(-0.9999, 0.9999);
+            let sin_o = theta_node(k).sin().clamp(-0.9999, 0.9999);
             let cos_o = safe_sqrt(1.0 - sin_o * sin_o);
             let row = &mut lobes[k * PHI_NODES..(k + 1) * PHI_NODES];
             for (hair, w) in &hairs {
@@ -87,9 +88,9 @@ impl PhysicalFarField {
         let e = lanes::exp(x);
         let phi = lanes::atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z).abs();
 
-        // Bilinear in (sin θ_o, |φ|).
-        let u = (sin_o + 1.0) * (0.5 * (SIN_NODES - 1) as f32);
-        let k = (u as usize).min(SIN_NODES - 2);
+        // Bilinear in (θ_o, |φ|).
+        let u = (lanes::asin(sin_o) * (1.0 / PI) + 0.5) * (THETA_NODES - 1) as f32;
+        let k = (u as usize).min(THETA_NODES - 2);
         let tu = u - k as f32;
         let v = phi * ((PHI_NODES - 1) as f32 / PI);
         let j = (v as usize).min(PHI_NODES - 2);
@@ -116,8 +117,8 @@ impl PhysicalFarField {
     }
 }
 
-fn sin_node(k: usize) -> f32 {
-    -1.0 + 2.0 * k as f32 / (SIN_NODES - 1) as f32
+fn theta_node(k: usize) -> f32 {
+    PI * (k as f32 / (THETA_NODES - 1) as f32 - 0.5)
 }
 
 fn phi_node(j: usize) -> f32 {
@@ -136,12 +137,14 @@ const COVER_NODES: [(f32, f32); 8] = [
     (0.960_289_9, 0.050_614_27),
 ];
 
-/// Covered half lengths at least this close to the whole fiber read the far field.
-const WHOLE_FIBER: f32 = 0.999;
+/// Covered parts at least this long (as half lengths in h) read the far field: such a part
+/// belongs to a hair at most about two pixels wide, whose neighbouring pixels see the rest of
+/// it, so the image cannot tell its own part of the average from the whole.
+const FAR_FIELD_HALF: f32 = 0.5;
 
 /// The physical P averaged over the covered part `[h − h_half, h + h_half]` of the fiber (clamped
-/// to [−1, 1]): the one averaging rule of the renderer and the plots. The whole fiber reads
-/// `far` when given; a part of it is integrated by 8-point Gauss–Legendre quadrature (8 and 16
+/// to [−1, 1]): the one averaging rule of the renderer and the plots. Half the fiber or more
+/// reads `far` when given; a part of it is integrated by 8-point Gauss–Legendre quadrature (8 and 16
 /// points agree within 0.3% on rendered images); a sliver (h_half ≤ 0.05) is evaluated at h.
 pub fn average_over(
     p: &PhysicalParams,
@@ -151,7 +154,7 @@ pub fn average_over(
     h: f32,
     h_half: f32,
 ) -> PhysicalSample {
-    if h_half >= WHOLE_FIBER {
+    if h_half >= FAR_FIELD_HALF {
         if let Some(f) = far {
             return f.eval(wo, wi);
         }
