@@ -1304,16 +1304,24 @@ fn assemble(
     let half_x2 = -0.5 * x * x;
     let mut back = Vec3A::ZERO;
     let mut forward = Vec3A::ZERO;
+    // Unit-area lobes of the physical model count only the θ_h that θ_o can reach.
+    let reach = |center: Vec3A, inv_var: Vec3A| match spread {
+        Spread::UnitHeight => Vec3A::ONE,
+        Spread::UnitArea => reachable_mass(a.theta_o, center, inv_var).recip(),
+    };
     if g.has_direct {
         // A unit-area Gaussian g(x, σ_b² ⊕ β_Back).
-        let gb = gauss3(half_x2 * bf.direct_inv_var) * bf.direct_norm;
+        let gb = gauss3(half_x2 * bf.direct_inv_var)
+            * bf.direct_norm
+            * reach(bf.back_center, bf.direct_inv_var);
         // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
         back += bf.back_weight * gb * (2.0 / PI * g.delta * d_b * k);
     }
     if g.has_scatter {
         let sf2 = g.sigma_f2;
         let inv_v = Vec3A::ONE / widen3(bf.var_b + sf2, back_width).max(Vec3A::splat(MIN_VAR));
-        let gb = gauss3(half_x2 * inv_v) * (inv_v * (0.5 / PI)).sqrt();
+        let gb =
+            gauss3(half_x2 * inv_v) * (inv_v * (0.5 / PI)).sqrt() * reach(bf.back_center, inv_v);
         // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
         let through = g.through;
         back += bf.back_weight * gb * through * (2.0 * d_f * d_b * k);
@@ -1326,13 +1334,45 @@ fn assemble(
             let arg = h / widened;
             let height = match spread {
                 Spread::UnitHeight => Vec3A::ONE,
-                Spread::UnitArea => (Vec3A::splat(lobe.var.max(MIN_VAR)) / widened).sqrt(),
+                Spread::UnitArea => {
+                    (Vec3A::splat(lobe.var.max(MIN_VAR)) / widened).sqrt()
+                        * reach(Vec3A::splat(lobe.shift), widened.recip())
+                }
             };
             sum += lobe.weight * height * gauss3(arg);
         }
         forward = sum * bf.forward_weight * through * (d_f * k);
     }
     (back.into(), forward.into())
+}
+
+/// Least mass [`reachable_mass`] reports: a lobe centered far outside the reachable θ_h is not
+/// inflated by more than 20×.
+const MASS_FLOOR: f32 = 0.05;
+
+/// The mass of a unit-area Gaussian of mean `center` and variance `1 / inv_var` (per channel)
+/// over the half angles θ_h = (θ_i + θ_o)/2 that incident inclinations θ_i ∈ [−π/2, π/2] reach
+/// at `theta_o`, at least [`MASS_FLOOR`]. A lobe wider than that range (behind many hairs)
+/// loses the rest of its energy, and more of it the more the fiber points at the viewer.
+#[inline]
+fn reachable_mass(theta_o: f32, center: Vec3A, inv_var: Vec3A) -> Vec3A {
+    let lo = Vec3A::splat(0.5 * (theta_o - FRAC_PI_2));
+    let hi = Vec3A::splat(0.5 * (theta_o + FRAC_PI_2));
+    let s = (0.5 * inv_var).sqrt();
+    (0.5 * (erf3((hi - center) * s) - erf3((lo - center) * s))).max(Vec3A::splat(MASS_FLOOR))
+}
+
+/// erf per lane (Abramowitz and Stegun 7.1.26, within 1.5e-7).
+#[inline]
+fn erf3(x: Vec3A) -> Vec3A {
+    let ax = x.abs();
+    let t = (Vec3A::ONE + 0.327_591_1 * ax).recip();
+    let poly = t
+        * (0.254_829_6
+            + t * (-0.284_496_74 + t * (1.421_413_7 + t * (-1.453_152_1 + t * 1.061_405_4))));
+    let e = crate::lanes::gauss3(-(ax * ax));
+    let y = Vec3A::ONE - poly * e;
+    Vec3A::select(x.cmplt(Vec3A::ZERO), -y, y)
 }
 
 /// [`widen`] per channel.
