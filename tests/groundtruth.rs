@@ -4,7 +4,9 @@
 //! `scripts/groundtruth/gt.py`. The bounds are the measured values of this code
 //! (`NAME/tress.json`, written by `gt.py compare --record`) plus 3%: a change to shading,
 //! visibility or lights that moves a scene away from the path tracer fails here. Mitsuba's own
-//! error at 16 and 64 spp (`NAME/mitsuba.json`) is printed beside them.
+//! error at 16 and 64 spp (`NAME/mitsuba.json`) is printed beside them. Where a scene has
+//! `ref_direct.exr` (Mitsuba's direct light only), the same fiber with single scattering only
+//! (`single.json`) is held to it the same way: the visibility of single scattering.
 
 mod common;
 use common::*;
@@ -63,8 +65,8 @@ fn metrics(a: &Image, r: &Image) -> Metrics {
         let mut m = [0.0; 3];
         for y in by * 8..by * 8 + 8 {
             for x in bx * 8..bx * 8 + 8 {
-                for c in 0..3 {
-                    m[c] += img.rgb[y * w + x][c] / 64.0;
+                for (acc, v) in m.iter_mut().zip(img.rgb[y * w + x]) {
+                    *acc += v / 64.0;
                 }
             }
         }
@@ -141,6 +143,56 @@ fn hair_of(scene: &Value, work: &Path) -> PathBuf {
     }
 }
 
+/// Renders `graph` of the scene in `dir` at 256² and measures it against `reference`.
+fn measure(dir: &Path, graph: &str, reference: &str, hair: &Path, work: &Path) -> Metrics {
+    let name = dir.file_name().unwrap().to_str().unwrap();
+    let out = work.join(format!("{name}-{graph}.exr"));
+    tress_ok(&[
+        "render",
+        dir.join(graph).to_str().unwrap(),
+        "--hair",
+        hair.to_str().unwrap(),
+        "--scene",
+        dir.join("scene.json").to_str().unwrap(),
+        "--size",
+        "256x256",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    metrics(&load_exr(&out), &load_exr(&dir.join(reference)))
+}
+
+/// Records in `failures` every metric of `m` beyond its `recorded` value (+3% for the RMSEs,
+/// +0.02 and +0.03 on the distance of the channel and thirds ratios from 1).
+fn hold(what: &str, m: &Metrics, recorded: &Value, failures: &mut Vec<String>) {
+    let mut check = |metric: &str, got: f64, bound: f64| {
+        // NaN fails too.
+        if got.is_nan() || got > bound {
+            failures.push(format!("{what}: {metric} {got:.4} above {bound:.4}"));
+        }
+    };
+    check(
+        "block8 RMSE",
+        m.block8_rmse,
+        1.03 * num(recorded, "block8_rmse"),
+    );
+    check("RMSE", m.rmse, 1.03 * num(recorded, "rmse"));
+    let rc = triple(recorded, "channel_ratio");
+    let rt = triple(recorded, "thirds_luminance_ratio");
+    for c in 0..3 {
+        check(
+            "channel ratio error",
+            (m.channel_ratio[c] - 1.0).abs(),
+            (rc[c] - 1.0).abs() + 0.02,
+        );
+        check(
+            "thirds ratio error",
+            (m.thirds[c] - 1.0).abs(),
+            (rt[c] - 1.0).abs() + 0.03,
+        );
+    }
+}
+
 #[test]
 fn physical_renders_stay_as_close_to_the_path_tracer_as_measured() {
     let cfg = json(Path::new(&format!("{DATA}/scenes.json")));
@@ -150,27 +202,18 @@ fn physical_renders_stay_as_close_to_the_path_tracer_as_measured() {
     for scene in cfg["scenes"].as_array().unwrap() {
         let name = scene["name"].as_str().unwrap();
         let dir = PathBuf::from(format!("{DATA}/{name}"));
-        let out = work.join(format!("{name}.exr"));
         let hair = hair_of(scene, &work);
-        tress_ok(&[
-            "render",
-            dir.join("physical.json").to_str().unwrap(),
-            "--hair",
-            hair.to_str().unwrap(),
-            "--scene",
-            dir.join("scene.json").to_str().unwrap(),
-            "--size",
-            "256x256",
-            "-o",
-            out.to_str().unwrap(),
-        ]);
-        let m = metrics(&load_exr(&out), &load_exr(&dir.join("ref.exr")));
         let recorded = json(&dir.join("tress.json"));
         let mitsuba = json(&dir.join("mitsuba.json"));
+        let held_out = if scene["held_out"].as_bool() == Some(true) {
+            " [held out]"
+        } else {
+            ""
+        };
+        let m = measure(&dir, "physical.json", "ref.exr", &hair, &work);
         println!(
-            "{name}{}: block8 {:.4} (Mitsuba 16 spp {:.4}), rmse {:.4} (64 spp {:.4}), \
+            "{name}{held_out}: block8 {:.4} (Mitsuba 16 spp {:.4}), rmse {:.4} (64 spp {:.4}), \
              rgb {:.3?}, thirds {:.3?}",
-            if scene["held_out"].as_bool() == Some(true) { " [held out]" } else { "" },
             m.block8_rmse,
             num(&mitsuba["spp16"], "block8_rmse"),
             m.rmse,
@@ -178,18 +221,22 @@ fn physical_renders_stay_as_close_to_the_path_tracer_as_measured() {
             m.channel_ratio,
             m.thirds
         );
-        let mut check = |what: &str, got: f64, bound: f64| {
-            if !(got <= bound) {
-                failures.push(format!("{name}: {what} {got:.4} above {bound:.4}"));
-            }
-        };
-        check("block8 RMSE", m.block8_rmse, 1.03 * num(&recorded, "block8_rmse"));
-        check("RMSE", m.rmse, 1.03 * num(&recorded, "rmse"));
-        let (rc, rt) = (triple(&recorded, "channel_ratio"), triple(&recorded, "thirds_luminance_ratio"));
-        for c in 0..3 {
-            check("channel ratio error", (m.channel_ratio[c] - 1.0).abs(), (rc[c] - 1.0).abs() + 0.02);
-            check("thirds ratio error", (m.thirds[c] - 1.0).abs(), (rt[c] - 1.0).abs() + 0.03);
+        hold(name, &m, &recorded, &mut failures);
+        if dir.join("ref_direct.exr").exists() {
+            let m = measure(&dir, "single.json", "ref_direct.exr", &hair, &work);
+            println!(
+                "{name}, single scattering vs direct light: block8 {:.4}, rmse {:.4}, rgb {:.3?}, \
+                 thirds {:.3?}",
+                m.block8_rmse, m.rmse, m.channel_ratio, m.thirds
+            );
+            hold(
+                &format!("{name} (single scattering)"),
+                &m,
+                &recorded["single"],
+                &mut failures,
+            );
         }
     }
+    let _ = std::fs::remove_dir_all(&work);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

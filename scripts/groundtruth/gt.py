@@ -120,12 +120,20 @@ def tress_graph(s):
                 'beta_n': m['beta_n'], 'alpha': 2, 'multiple': {'from': 'ms'}}},
                 {'id': 'ms', 'type': 'dual_scattering', 'inputs': {}}]}
 
+def tress_single_graph(s):
+    """The same fiber with single scattering only (checked against Mitsuba's direct light)."""
+    g = tress_graph(s)
+    g['name'] = 'ground truth, single scattering: ' + s['name']
+    g['nodes'] = [dict(g['nodes'][0], inputs={k: v for k, v in g['nodes'][0]['inputs'].items() if k != 'multiple'})]
+    return g
+
 def make(a, cfg):
     for s in pick(cfg, a.names):
         d = os.path.join(DATA, s['name']); w = os.path.join(a.work, s['name'])
         os.makedirs(d, exist_ok=True); os.makedirs(w, exist_ok=True)
         json.dump(tress_scene(s), open(os.path.join(d, 'scene.json'), 'w'), indent=1)
         json.dump(tress_graph(s), open(os.path.join(d, 'physical.json'), 'w'), indent=1)
+        json.dump(tress_single_graph(s), open(os.path.join(d, 'single.json'), 'w'), indent=1)
         g = s['groom']
         if g['kind'] == 'ball':
             if not os.path.exists(ball_file(s)):
@@ -192,15 +200,18 @@ def write_exr(path, img):
     os.replace(tmp, path)
 
 def ref(a, cfg):
+    # --direct: light reaching the hair straight from the lights only (max_depth 2), the
+    # reference of single scattering.
+    depth, stem, flag = (2, 'ref_direct', ' --direct') if a.direct else (cfg['max_depth'], 'ref', '')
     for s in pick(cfg, a.names):
-        img, t, ver = mitsuba_render(s, a.work, a.spp, 0, cfg)
-        d = os.path.join(DATA, s['name']); write_exr(os.path.join(d, 'ref.exr'), img)
-        json.dump({'renderer': 'mitsuba ' + ver + ', path, max_depth %d' % cfg['max_depth'],
+        img, t, ver = mitsuba_render(s, a.work, a.spp, 0, dict(cfg, max_depth=depth))
+        d = os.path.join(DATA, s['name']); write_exr(os.path.join(d, stem + '.exr'), img)
+        json.dump({'renderer': 'mitsuba ' + ver + ', path, max_depth %d' % depth,
                    'spp': a.spp, 'seed': 0, 'seconds': round(t, 1),
-                   'command': 'scripts/groundtruth/gt.py make %s && scripts/groundtruth/gt.py ref %s --spp %d'
-                              % (s['name'], s['name'], a.spp)},
-                  open(os.path.join(d, 'ref.json'), 'w'), indent=1)
-        print('%s: %d spp in %.1f s' % (s['name'], a.spp, t))
+                   'command': 'scripts/groundtruth/gt.py make %s && scripts/groundtruth/gt.py ref %s --spp %d%s'
+                              % (s['name'], s['name'], a.spp, flag)},
+                  open(os.path.join(d, stem + '.json'), 'w'), indent=1)
+        print('%s: %s, %d spp in %.1f s' % (s['name'], stem, a.spp, t))
 
 def noise(a, cfg):
     for s in pick(cfg, a.names):
@@ -235,10 +246,10 @@ def metrics(a, r):
             'channel_ratio': [float(a[..., c].mean() / r[..., c].mean()) for c in range(3)],
             'luminance_ratio': float(lum(a).mean() / lum(r).mean()), 'thirds_luminance_ratio': th}
 
-def tress_render(a, s):
-    d = os.path.join(DATA, s['name']); out = os.path.join(a.work, s['name'], 'tress.exr')
+def tress_render(a, s, graph='physical.json'):
+    d = os.path.join(DATA, s['name']); out = os.path.join(a.work, s['name'], 'tress_' + graph.replace('.json', '.exr'))
     os.makedirs(os.path.dirname(out), exist_ok=True)
-    cmd = [a.tress, 'render', os.path.join(d, 'physical.json'), '--hair', hair_path(s, a.work),
+    cmd = [a.tress, 'render', os.path.join(d, graph), '--hair', hair_path(s, a.work),
            '--scene', os.path.join(d, 'scene.json'), '--size', '%dx%d' % (256, 256), '-o', out]
     t0 = time.perf_counter(); subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return load_exr(out), time.perf_counter() - t0
@@ -254,10 +265,16 @@ def compare(a, cfg):
         if s['groom']['kind'] == 'head' and not os.path.exists(hair_path(s, a.work)):
             a.names = [s['name']]; make(a, cfg)
         img, t = tress_render(a, s); m = metrics(img, r)
-        if a.record:
-            json.dump(dict(m, seconds=round(t, 2)), open(os.path.join(d, 'tress.json'), 'w'), indent=1)
+        rec = dict(m, seconds=round(t, 2))
         print('%s%s  (tress %.2f s)' % (s['name'], ' [held out]' if s.get('held_out') else '', t))
         print('  tress      ' + fmt(m))
+        rd = os.path.join(d, 'ref_direct.exr')
+        if os.path.exists(rd):
+            single, _ = tress_render(a, s, 'single.json'); ms = metrics(single, load_exr(rd))
+            print('  single scattering vs Mitsuba direct light: ' + fmt(ms))
+            rec['single'] = ms
+        if a.record:
+            json.dump(rec, open(os.path.join(d, 'tress.json'), 'w'), indent=1)
         mj = os.path.join(d, 'mitsuba.json')
         if os.path.exists(mj):
             mit = json.load(open(mj))
@@ -280,6 +297,8 @@ def main():
     ap.add_argument('cmd', choices=['make', 'ref', 'noise', 'compare', 'metrics'])
     ap.add_argument('names', nargs='*')
     ap.add_argument('--spp', type=int, default=512)
+    ap.add_argument('--direct', action='store_true',
+                    help='ref: render direct light only (max_depth 2) into NAME/ref_direct.exr')
     ap.add_argument('--record', action='store_true',
                     help='compare: write each scene\'s metrics to NAME/tress.json (the bounds of tests/groundtruth.rs)')
     ap.add_argument('--tress', default=os.path.join(REPO, 'target', 'release', 'tress'))

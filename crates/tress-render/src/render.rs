@@ -10,8 +10,8 @@ use tress_shading::Rgb;
 
 use crate::dom::DeepOpacityMap;
 use crate::ext::{
-    CompiledMaterial, Ellipsoid, MaterialScratch, ShadeSample, Shader, ShadingContext,
-    StrandSet, SurfaceShadow, TableCache,
+    CompiledMaterial, Ellipsoid, MaterialScratch, ShadeSample, Shader, ShadingContext, StrandSet,
+    SurfaceShadow, TableCache,
 };
 use crate::geom::{
     ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid, strand_drawn, Hair, HairPrep,
@@ -100,10 +100,8 @@ impl<'a> Shading<'a> {
         };
         let head_shadow = match &constant {
             Some(s) => s.surface_shadow(),
-            None => {
-                Shader::new(&material.material_at(&ShadingContext::default()), cache)
-                    .surface_shadow()
-            }
+            None => Shader::new(&material.material_at(&ShadingContext::default()), cache)
+                .surface_shadow(),
         };
         ph.mark("shader prep");
         Shading {

@@ -816,7 +816,10 @@ impl DualAfc {
         let rows: Vec<BackForward> = (0..TABLE_SIZE)
             .map(|k| {
                 let t = self.attenuations_of(self.tables.longitudinal[k]);
-                BackForward::of(&with_back_terms(t, self.d_b, BackSeries::Published), Some(&self.adjust))
+                BackForward::of(
+                    &with_back_terms(t, self.d_b, BackSeries::Published),
+                    Some(&self.adjust),
+                )
             })
             .collect();
         self.per_theta = Some(rows.into());
@@ -979,11 +982,13 @@ impl DualAfc {
                 &a,
                 &bf,
                 &g,
-                back_width,
-                self.d_f,
-                self.d_b,
+                Mix {
+                    back_width,
+                    d_f: self.d_f,
+                    d_b: self.d_b,
+                    spread: Spread::UnitHeight,
+                },
                 &lobes,
-                Spread::UnitHeight,
             );
             out.back = back;
             out.forward = forward;
@@ -1063,9 +1068,7 @@ fn with_back_terms(mut t: Terms, d_b: f32, series: BackSeries) -> Terms {
         t.a_f, t.a_b, t.alpha_f, t.alpha_b, t.beta_f2, t.beta_b2, d_b,
     );
     if series == BackSeries::Summed {
-        (d, s) = path_series_shift_width(
-            t.a_f, t.a_b, t.alpha_f, t.alpha_b, t.beta_f2, t.beta_b2,
-        );
+        (d, s) = path_series_shift_width(t.a_f, t.a_b, t.alpha_f, t.alpha_b, t.beta_f2, t.beta_b2);
     }
     t.big_a_b = a;
     t.delta_b = d;
@@ -1271,6 +1274,16 @@ struct ScatterLobe {
     var: f32,
 }
 
+/// The constants [`assemble`] mixes the lobes with: the artist's back-scatter width (radians),
+/// the density factors and how lobes widen.
+#[derive(Clone, Copy, Debug)]
+struct Mix {
+    back_width: f32,
+    d_f: f32,
+    d_b: f32,
+    spread: Spread,
+}
+
 /// How the forward-scattering lobes widen by the spread σ_f² of the light that reached the point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Spread {
@@ -1290,12 +1303,15 @@ fn assemble(
     a: &PairAngles,
     bf: &BackForward,
     g: &Globals,
-    back_width: f32,
-    d_f: f32,
-    d_b: f32,
+    mix: Mix,
     lobes: &[ScatterLobe],
-    spread: Spread,
 ) -> (Rgb, Rgb) {
+    let Mix {
+        back_width,
+        d_f,
+        d_b,
+        spread,
+    } = mix;
     use crate::lanes::gauss3;
     // P = f cos θ_i; every f of §4 carries 1/cos² θ_d.
     let k = a.projection;
@@ -1757,7 +1773,9 @@ impl PhysicalDual {
 
     /// P of one light at offset `h`: physical lobes × δ plus back and forward scattering.
     pub fn eval(&self, wo: Vec3, wi: Vec3, h: f32, fs: &ForwardScatter) -> PhysicalDualSample {
-        self.eval_with(wo, wi, fs, || PhysicalHair::new(&self.params, h).eval(wo, wi))
+        self.eval_with(wo, wi, fs, || {
+            PhysicalHair::new(&self.params, h).eval(wo, wi)
+        })
     }
 
     /// P of one light with the physical lobes from `single` (asked for only when direct light
@@ -1791,11 +1809,13 @@ impl PhysicalDual {
                 &a,
                 &bf,
                 &g,
-                self.adjust.back_width,
-                self.d_f,
-                self.d_b,
+                Mix {
+                    back_width: self.adjust.back_width,
+                    d_f: self.d_f,
+                    d_b: self.d_b,
+                    spread: Spread::UnitArea,
+                },
                 &lobes,
-                Spread::UnitArea,
             );
             out.back = back;
             out.forward = forward;

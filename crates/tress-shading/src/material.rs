@@ -8,9 +8,9 @@ use crate::dual::{
     PhysicalDualSample, SurfaceShadow, TableCache,
 };
 use crate::physical::{PhysicalFarField, PhysicalHair, PhysicalParams, PhysicalSample};
-use std::sync::Arc;
 use crate::{ParamError, Rgb};
 use glam::Vec3;
+use std::sync::Arc;
 
 /// A complete shading description of one point of hair.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,7 +95,11 @@ impl ShadeSample {
         if delta == 1.0 {
             return self;
         }
-        let d = if delta.is_nan() { 0.0 } else { delta.clamp(0.0, 1.0) };
+        let d = if delta.is_nan() {
+            0.0
+        } else {
+            delta.clamp(0.0, 1.0)
+        };
         ShadeSample {
             r: self.r * d,
             tt: self.tt * d,

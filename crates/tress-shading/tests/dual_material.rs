@@ -58,10 +58,7 @@ fn afc_shader_matches_the_functions_it_wraps() {
         let s = single_only.eval(wo, wi, strand, h, &ForwardScatter::none());
         assert_eq!((s.r, s.tt, s.trt, s.glint), (p.r, p.tt, p.trt, p.glint));
         assert_eq!((s.back, s.forward), (Vec3::ZERO, Vec3::ZERO));
-        let partial = ForwardScatter {
-            delta: 0.25,
-            ..fs
-        };
+        let partial = ForwardScatter { delta: 0.25, ..fs };
         let s = single_only.eval(wo, wi, strand, h, &partial);
         assert_eq!(
             (s.r, s.tt, s.trt, s.glint),

@@ -8,8 +8,8 @@ use glam::Vec3;
 use std::f32::consts::{FRAC_PI_2, PI};
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{
-    direct_only, AfcMaterial, DualAfc, ForwardScatter, MultipleParams, PhysicalDual,
-    SurfaceShadow, TableCache,
+    direct_only, AfcMaterial, DualAfc, ForwardScatter, MultipleParams, PhysicalDual, SurfaceShadow,
+    TableCache,
 };
 use tress_shading::hash::unit_random;
 use tress_shading::material::{Material, Shader};
@@ -70,7 +70,11 @@ fn poisson_expectation(exact: impl Fn(f32) -> ForwardScatter, n: f64) -> (f64, [
 fn expected_counts_are_poisson_expectations_of_exact_counts() {
     let cache = TableCache::new();
     let m = auburn();
-    let afc = DualAfc::new(&m.single, &m.multiple.expect("auburn has dual scattering"), &cache);
+    let afc = DualAfc::new(
+        &m.single,
+        &m.multiple.expect("auburn has dual scattering"),
+        &cache,
+    );
     let phys = PhysicalDual::new(&blonde_fiber(), &MultipleParams::default());
     let mut worst = 0f64;
     for theta in [-1.2f32, -0.4, 0.0, 0.7, 1.3] {
@@ -112,16 +116,28 @@ fn expected_counts_are_continuous_and_leave_no_hair_alone() {
     let cache = TableCache::new();
     let m = auburn();
     let d = DualAfc::new(&m.single, &m.multiple.unwrap(), &cache);
-    assert_eq!(d.forward_from_expected_count(0.3, 0.0), ForwardScatter::none());
-    assert_eq!(d.forward_from_expected_count(0.3, f32::NAN), ForwardScatter::none());
+    assert_eq!(
+        d.forward_from_expected_count(0.3, 0.0),
+        ForwardScatter::none()
+    );
+    assert_eq!(
+        d.forward_from_expected_count(0.3, f32::NAN),
+        ForwardScatter::none()
+    );
     let mut last = d.forward_from_expected_count(0.3, 1e-6);
     assert!((last.delta - 1.0).abs() < 1e-5 && (last.t_f - Vec3::ONE).abs().max_element() < 1e-5);
     for k in 1..=4000 {
         let n = k as f32 * 0.01;
         let fs = d.forward_from_expected_count(0.3, n);
         assert!(fs.delta <= last.delta, "δ grows at n = {n}");
-        assert!((fs.t_f - Vec3::splat(fs.delta)).min_element() >= 0.0, "T_f < δ at n = {n}");
-        assert!((fs.t_f - last.t_f).abs().max_element() < 0.02, "T_f jumps at n = {n}");
+        assert!(
+            (fs.t_f - Vec3::splat(fs.delta)).min_element() >= 0.0,
+            "T_f < δ at n = {n}"
+        );
+        assert!(
+            (fs.t_f - last.t_f).abs().max_element() < 0.02,
+            "T_f jumps at n = {n}"
+        );
         assert!(fs.sigma_f2.min_element() >= last.sigma_f2.min_element() * 0.999);
         last = fs;
     }
@@ -145,7 +161,9 @@ fn single_scattering_is_shadowed_by_the_direct_fraction() {
         let delta = (-n).exp();
         assert!((direct_only(n).delta - delta).abs() < 1e-6 * delta.max(1e-3));
         for s in [&afc, &phys] {
-            let open = s.eval(wo, wi, i as u32, 0.3, &ForwardScatter::none()).total();
+            let open = s
+                .eval(wo, wi, i as u32, 0.3, &ForwardScatter::none())
+                .total();
             let shadowed = s.eval_expected_count(wo, wi, i as u32, 0.3, n).total();
             let want = open * delta;
             assert!(
@@ -169,7 +187,11 @@ fn surfaces_behind_hair_get_the_gaps_and_the_forward_scattered_light() {
     let shadow = dual.surface_shadow();
     assert_eq!(shadow.transmittance(0.0), Vec3::ONE);
     // The mean forward attenuation of blonde hair: red passes most, blue least.
-    assert!(shadow.a_f.x > shadow.a_f.y && shadow.a_f.y > shadow.a_f.z, "{:?}", shadow.a_f);
+    assert!(
+        shadow.a_f.x > shadow.a_f.y && shadow.a_f.y > shadow.a_f.z,
+        "{:?}",
+        shadow.a_f
+    );
     assert!(shadow.a_f.max_element() < 1.0 && shadow.a_f.min_element() > 0.05);
     let mut last = Vec3::ONE;
     for k in 1..200 {
@@ -178,7 +200,10 @@ fn surfaces_behind_hair_get_the_gaps_and_the_forward_scattered_light() {
         let gaps = (-n).exp();
         let open = SurfaceShadow::DIRECT_ONLY.transmittance(n);
         assert!((open - Vec3::splat(gaps)).abs().max_element() < 1e-6);
-        assert!(t.min_element() >= gaps && t.max_element() <= 1.0, "n = {n}: {t}");
+        assert!(
+            t.min_element() >= gaps && t.max_element() <= 1.0,
+            "n = {n}: {t}"
+        );
         assert!((t - last).max_element() <= 0.0, "not decreasing at n = {n}");
         last = t;
     }
@@ -205,7 +230,11 @@ fn physical_back_scattering_sums_the_path_series() {
                 let jf = j as f64;
                 let paths = [
                     (ab * x.powi(j), 2.0 * jf, 1.0),
-                    (ab.powi(3) * 0.5 * jf * (jf + 1.0) * x.powi(j), 2.0 * jf, 3.0),
+                    (
+                        ab.powi(3) * 0.5 * jf * (jf + 1.0) * x.powi(j),
+                        2.0 * jf,
+                        3.0,
+                    ),
                 ];
                 for (weight, forward, backward) in paths {
                     let mean = forward * alf + backward * alb;
@@ -268,5 +297,8 @@ fn far_field_is_the_average_over_the_fiber() {
         acc += PhysicalHair::new(&p, h).eval(wo, wi).total();
     }
     let want = acc / 256.0;
-    assert!((part - want).abs().max_element() < 2e-3 * want.max_element(), "{part} vs {want}");
+    assert!(
+        (part - want).abs().max_element() < 2e-3 * want.max_element(),
+        "{part} vs {want}"
+    );
 }

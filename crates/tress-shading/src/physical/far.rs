@@ -40,10 +40,11 @@ pub struct PhysicalFarField {
 impl PhysicalFarField {
     /// Tabulates the h-average of `p`.
     pub fn build(p: &PhysicalParams) -> Self {
-        let hairs: Vec<(PhysicalHair, f32)> = crate::energy::gauss_legendre_rule(-1.0, 1.0, H_PANELS)
-            .into_iter()
-            .map(|(h, w)| (PhysicalHair::new(p, h as f32), 0.5 * w as f32))
-            .collect();
+        let hairs: Vec<(PhysicalHair, f32)> =
+            crate::energy::gauss_legendre_rule(-1.0, 1.0, H_PANELS)
+                .into_iter()
+                .map(|(h, w)| (PhysicalHair::new(p, h as f32), 0.5 * w as f32))
+                .collect();
         let center = PhysicalHair::new(p, 0.0);
         let mut lobes = vec![[0.0f32; 9]; THETA_NODES * PHI_NODES];
         let mut residual = vec![Vec3::ZERO; THETA_NODES];
@@ -159,7 +160,7 @@ pub fn average_over(
             return f.eval(wo, wi);
         }
     }
-    if !(h_half > 0.05) {
+    if h_half.is_nan() || h_half <= 0.05 {
         return PhysicalHair::new(p, h).eval(wo, wi);
     }
     let h_half = h_half.min(1.0);
