@@ -7,8 +7,10 @@ mod check;
 mod dirs_csv;
 mod error;
 mod eval;
+mod farm;
 mod hair;
 mod json_params;
+mod merge;
 mod numfmt;
 mod plot;
 mod render;
@@ -56,8 +58,13 @@ enum Command {
         /// The graph file.
         graph: PathBuf,
     },
-    /// Render hair with a material graph to PNG or multi-layer EXR.
+    /// Render hair with a material graph to PNG or multi-channel EXR (frames, sequences, bands).
     Render(render::RenderArgs),
+    /// Join the bands of a render (`render --tile K/N`) into the whole image.
+    Merge(merge::MergeArgs),
+    /// Split a render into farm tasks: a Slurm batch script, or one command per task.
+    #[command(subcommand)]
+    Farm(farm::FarmCommand),
     /// Plot a material's lobes (azimuthal, longitudinal, heat map, dual scattering terms).
     Plot(plot::PlotArgs),
     /// Generate or inspect hair geometry (.hair files).
@@ -97,6 +104,8 @@ fn run(cli: Cli) -> CliResult<Option<String>> {
         }
         Command::Check { graph } => check::run(&graph).map(Some),
         Command::Render(args) => render::run(&args).map(|()| None),
+        Command::Merge(args) => merge::run(&args).map(|()| None),
+        Command::Farm(cmd) => farm::run(&cmd).map(Some),
         Command::Plot(args) => plot::run(&args).map(|()| None),
         Command::Hair(cmd) => hair::run(&cmd),
         Command::Bench { what } => bench::run(what).map(Some),

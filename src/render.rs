@@ -50,15 +50,95 @@ pub struct RenderArgs {
     /// Exposure in stops (PNG only; EXR stays linear).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
-    /// Render FRAMES frames orbiting the camera a full turn; files get a _NNNN suffix.
+    /// Render a turntable of FRAMES frames (a full turn), numbered from --first-frame; the
+    /// files are named by the `#` run (or `%04d`) of -o, or get `.FFFF` before the extension.
     #[arg(long, value_name = "FRAMES")]
     pub turntable: Option<u32>,
+    /// Number of the first frame of the sequence.
+    #[arg(long, value_name = "F", default_value_t = DEFAULT_FIRST_FRAME)]
+    pub first_frame: u32,
+    /// What a turntable turns: `object` (camera and lights orbit together: the groom turns in
+    /// fixed lighting) or `lights` (the lights orbit a fixed camera and groom).
+    #[arg(long, value_enum, default_value = "object")]
+    pub turntable_mode: TurntableMode,
+    /// Render only these frames of the sequence: `A-B`, `A-B,C`, `C` (each byte-identical to
+    /// the same frame of the whole sequence).
+    #[arg(long, value_name = "A-B,C", value_parser = parse_frames)]
+    pub frames: Option<FrameList>,
+    /// Render only horizontal band K of N (1-based, top first) into an EXR whose data window
+    /// is that band; `tress merge` joins the bands.
+    #[arg(long, value_name = "K/N", value_parser = parse_tile)]
+    pub tile: Option<TileArg>,
+    /// No progress output (a progress bar is shown only on a terminal anyway).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
     /// Also write every AOV (PNG: one file per AOV, OUT.<aov>.png; EXR: always all layers).
     #[arg(long)]
     pub aovs: bool,
-    /// Output file, .png or .exr.
+    /// Output file, .png or .exr; `#` runs (`shot.####.exr`) or `%04d` take the frame number.
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
+}
+
+/// Pipelines number frames from 1001 (frames before it are left for handles and pre-roll).
+pub const DEFAULT_FIRST_FRAME: u32 = 1001;
+
+/// What a turntable turns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TurntableMode {
+    /// Camera and lights orbit together: the groom turns in fixed lighting (the default: a
+    /// look-dev turntable shows the asset from every side under the same studio light, as if
+    /// it stood on a turning table).
+    Object,
+    /// The lights orbit the fixed camera and groom: how the material answers the light's
+    /// direction, seen from one side.
+    Lights,
+}
+
+/// A `--frames` list: inclusive ranges of frame numbers.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FrameList(pub Vec<(u32, u32)>);
+
+/// A `--tile K/N`: band K of N, 1-based.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TileArg {
+    /// Which band, 1-based from the top.
+    pub k: u32,
+    /// How many bands.
+    pub n: u32,
+}
+
+/// Parses `A-B,C,...`.
+pub fn parse_frames(s: &str) -> Result<FrameList, String> {
+    let num = |t: &str| -> Result<u32, String> {
+        t.trim()
+            .parse()
+            .map_err(|_| format!("`{t}` is not a frame number (expected e.g. 1001-1010,1020)"))
+    };
+    let mut out = Vec::new();
+    for part in s.split(',') {
+        let (a, b) = match part.split_once('-') {
+            Some((a, b)) => (num(a)?, num(b)?),
+            None => (num(part)?, num(part)?),
+        };
+        if a > b {
+            return Err(format!("`{part}`: the range runs backwards"));
+        }
+        out.push((a, b));
+    }
+    Ok(FrameList(out))
+}
+
+/// Parses `K/N`.
+pub fn parse_tile(s: &str) -> Result<TileArg, String> {
+    let bad = || format!("`{s}` is not K/N (band K of N, e.g. 2/4)");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let k: u32 = k.trim().parse().map_err(|_| bad())?;
+    let n: u32 = n.trim().parse().map_err(|_| bad())?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("`{s}`: K must be in 1..=N and N ≥ 1"));
+    }
+    Ok(TileArg { k, n })
 }
 
 /// The procedural head's default view: from behind and to the side, where the hair is.
@@ -83,12 +163,17 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-enum Format {
+/// The image format of an output path.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// 8-bit sRGB PNG.
     Png,
+    /// Linear float OpenEXR.
     Exr,
 }
 
-fn output_format(path: &Path) -> CliResult<Format> {
+/// The format an output path asks for, by its extension.
+pub fn output_format(path: &Path) -> CliResult<Format> {
     match path
         .extension()
         .and_then(|e| e.to_str())
@@ -171,35 +256,268 @@ pub fn build_scene(
     Ok(scene)
 }
 
-fn frame_path(base: &Path, frame: Option<u32>, aov: Option<&str>) -> PathBuf {
-    let stem = base
+/// Where a run of `#` (or a `%0Nd` / `%d`) sits in a file name: (start, end, digits).
+fn frame_token(name: &str) -> Option<(usize, usize, usize)> {
+    if let Some(start) = name.find('#') {
+        let len = name[start..].bytes().take_while(|&b| b == b'#').count();
+        return Some((start, start + len, len));
+    }
+    let start = name.find('%')?;
+    let rest = &name[start + 1..];
+    let digits: String = rest.chars().take_while(|c| c.is_ascii_digit()).collect();
+    if !rest[digits.len()..].starts_with('d') {
+        return None;
+    }
+    let width = if digits.is_empty() {
+        1
+    } else {
+        digits.parse().ok()?
+    };
+    Some((start, start + 1 + digits.len() + 1, width))
+}
+
+/// Whether a path's file name holds a frame number pattern (`#` run, `%04d`).
+pub fn has_frame_token(path: &Path) -> bool {
+    path.file_name()
+        .is_some_and(|n| frame_token(&n.to_string_lossy()).is_some())
+}
+
+/// The frame number put into a path's pattern (`#` run or `%0Nd`), zero-padded to its width;
+/// a path without one is returned unchanged.
+pub fn substitute_frame(path: &Path, frame: u32) -> PathBuf {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return path.to_path_buf();
+    };
+    match frame_token(&name) {
+        Some((a, b, width)) => {
+            path.with_file_name(format!("{}{frame:0width$}{}", &name[..a], &name[b..]))
+        }
+        None => path.to_path_buf(),
+    }
+}
+
+/// `name.ext` → `name<insert>.ext` (the insert goes before the last extension).
+pub fn insert_before_extension(path: &Path, insert: &str) -> PathBuf {
+    let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let ext = base
-        .extension()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut name = stem;
-    if let Some(f) = frame {
-        name.push_str(&format!("_{f:04}"));
+    match path.extension() {
+        Some(ext) => path.with_file_name(format!("{stem}{insert}.{}", ext.to_string_lossy())),
+        None => path.with_file_name(format!("{stem}{insert}")),
     }
-    if let Some(a) = aov {
-        name.push('.');
-        name.push_str(a);
-    }
-    name.push('.');
-    name.push_str(&ext);
-    base.with_file_name(name)
 }
 
-/// Runs `tress render`.
-pub fn run(a: &RenderArgs) -> CliResult {
+/// The output pattern of a render: `-o` as given, or for a sequence (a turntable) whose name
+/// has no frame pattern, `name.####.ext`.
+pub fn sequence_pattern(output: &Path, sequence: bool) -> PathBuf {
+    if sequence && !has_frame_token(output) {
+        insert_before_extension(output, ".####")
+    } else {
+        output.to_path_buf()
+    }
+}
+
+/// The file of `frame` (and of `aov`, for the per-AOV PNGs) for the output pattern `pattern`.
+fn frame_path(pattern: &Path, frame: u32, aov: Option<&str>) -> PathBuf {
+    let p = substitute_frame(pattern, frame);
+    match aov {
+        Some(a) => insert_before_extension(&p, &format!(".{a}")),
+        None => p,
+    }
+}
+
+/// FNV-1a, 64 bits: a hash that is the same on every machine and toolchain (the standard
+/// library's hasher may change between releases), for the settings hash files carry.
+#[derive(Clone, Copy)]
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Fnv {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        // A length suffix keeps ("ab", "c") and ("a", "bc") apart.
+        for &x in &(b.len() as u64).to_le_bytes() {
+            self.0 = (self.0 ^ u64::from(x)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn floats(&mut self, v: impl IntoIterator<Item = f32>) {
+        let bytes: Vec<u8> = v.into_iter().flat_map(f32::to_le_bytes).collect();
+        self.bytes(&bytes);
+    }
+}
+
+/// Quotes a word for a POSIX shell when it needs it.
+pub fn shell_quote(word: &str) -> String {
+    let safe = |c: char| c.is_ascii_alphanumeric() || "_-./=:,+@%".contains(c);
+    if !word.is_empty() && word.chars().all(safe) {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', r"'\''"))
+    }
+}
+
+/// A checked render, ready to run frame by frame (or to be split into farm tasks).
+pub struct Job {
+    /// The compiled material.
+    pub material: tress_render::CompiledMaterial,
+    /// The strands.
+    pub strands: StrandSet,
+    /// The scene of the first frame (the `--orbit` applied).
+    pub scene: Scene,
+    /// Image size, samples, threads.
+    pub settings: RenderSettings,
+    /// PNG or EXR.
+    pub format: Format,
+    /// Every frame of the sequence (one, without a turntable).
+    pub sequence: Vec<u32>,
+    /// The frames to render (`--frames`, else the sequence).
+    pub frames: Vec<u32>,
+    /// The output pattern (see [`sequence_pattern`]).
+    pub pattern: PathBuf,
+    /// The band to render, its rows.
+    pub band: Option<(TileArg, (u32, u32))>,
+    /// The graph's display name (its file stem if it has none).
+    pub graph_name: String,
+    /// The `render` arguments that define the image (see [`canonical_args`]).
+    pub args: Vec<String>,
+    turntable: bool,
+    mode: TurntableMode,
+    /// The hash of the graph and strands, continued per frame with the scene and settings.
+    hash: Fnv,
+}
+
+/// The arguments of `tress render` that define the pictures, normalized: the graph, hair,
+/// scene, size, samples, seed, sequence and AOV choices, without the output, frame or band
+/// selection, threads or progress. Every task of one render shares them.
+pub fn canonical_args(a: &RenderArgs) -> Vec<String> {
+    let mut v: Vec<String> = vec![
+        a.graph.display().to_string(),
+        "--hair".into(),
+        a.hair.clone(),
+    ];
+    let mut opt = |k: &str, val: String| {
+        v.push(k.into());
+        v.push(val);
+    };
+    if let Some(s) = a.style {
+        let name = clap::ValueEnum::to_possible_value(&s).map(|p| p.get_name().to_string());
+        opt("--style", name.unwrap_or_default());
+    }
+    if let Some(n) = a.strands {
+        opt("--strands", n.to_string());
+    }
+    if let Some(l) = &a.lights {
+        opt("--lights", l.clone());
+    }
+    if let Some(d) = a.orbit_deg {
+        opt("--orbit", d.to_string());
+    }
+    if let Some(s) = &a.scene {
+        opt("--scene", s.display().to_string());
+    }
+    opt("--size", format!("{}x{}", a.size.0, a.size.1));
+    opt("--samples", a.samples.to_string());
+    opt("--seed", a.seed.to_string());
+    if a.exposure != 0.0 {
+        opt("--exposure", a.exposure.to_string());
+    }
+    if let Some(n) = a.turntable {
+        opt("--turntable", n.to_string());
+        let mode = match a.turntable_mode {
+            TurntableMode::Object => "object",
+            TurntableMode::Lights => "lights",
+        };
+        opt("--turntable-mode", mode.into());
+    }
+    if a.turntable.is_some() || a.first_frame != DEFAULT_FIRST_FRAME {
+        opt("--first-frame", a.first_frame.to_string());
+    }
+    if a.aovs {
+        v.push("--aovs".into());
+    }
+    v
+}
+
+/// Checks everything a render needs before any pixel is drawn or file written: the output
+/// format, the sequence and `--frames`, the band, the graph, the hair and the scene.
+pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
     let format = output_format(&a.output)?;
     if let Some(0) = a.turntable {
         return Err(CliError::new("--turntable needs at least 1 frame"));
     }
+    let count = a.turntable.unwrap_or(1);
+    let last = a
+        .first_frame
+        .checked_add(count - 1)
+        .ok_or_else(|| CliError::new("--first-frame: the sequence runs past frame 4294967295"))?;
+    let sequence: Vec<u32> = (a.first_frame..=last).collect();
+    let frames = match &a.frames {
+        None => sequence.clone(),
+        Some(list) => {
+            let mut frames = Vec::new();
+            for &(lo, hi) in &list.0 {
+                if lo < a.first_frame || hi > last {
+                    let asked = if lo == hi {
+                        lo.to_string()
+                    } else {
+                        format!("{lo}-{hi}")
+                    };
+                    return Err(CliError::new(format!(
+                        "--frames {asked}: outside the sequence {}-{last}{}",
+                        a.first_frame,
+                        if a.turntable.is_none() {
+                            " (without --turntable the sequence is one frame, --first-frame)"
+                        } else {
+                            ""
+                        }
+                    )));
+                }
+                frames.extend(lo..=hi);
+            }
+            frames.sort_unstable();
+            frames.dedup();
+            frames
+        }
+    };
+    let band = match a.tile {
+        None => None,
+        Some(t) => {
+            if format != Format::Exr {
+                return Err(CliError::new(format!(
+                    "--tile {}/{}: a band is written as an EXR (its data window is the band); \
+                     {} is not .exr",
+                    t.k,
+                    t.n,
+                    a.output.display()
+                )));
+            }
+            let rows = tress_render::band_rows(a.size.1, t.k, t.n).ok_or_else(|| {
+                CliError::new(format!(
+                    "--tile {}/{}: an image {} rows tall has fewer rows than bands",
+                    t.k, t.n, a.size.1
+                ))
+            })?;
+            Some((t, rows))
+        }
+    };
+    let graph_bytes = std::fs::read(&a.graph)
+        .map_err(|e| CliError::new(format!("{}: cannot read: {e}", a.graph.display())))?;
     let material = compile_graph(&a.graph)?;
+    let graph_name = serde_json::from_slice::<serde_json::Value>(&graph_bytes)
+        .ok()
+        .and_then(|v| v.get("name")?.as_str().map(str::to_string))
+        .filter(|n| !n.is_empty())
+        .unwrap_or_else(|| {
+            a.graph
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        });
     let (strands, head) = load_hair(&a.hair, a.style, a.strands, a.seed)?;
     let mut scene = build_scene(a.scene.as_deref(), a.lights.as_deref(), &strands, head)?;
     let default_orbit = if a.hair == "head" && a.scene.is_none() {
@@ -227,9 +545,74 @@ pub fn run(a: &RenderArgs) -> CliResult {
     settings
         .validate()
         .map_err(|e| CliError::new(e.to_string()))?;
-    let frames = a.turntable.unwrap_or(1);
-    let bar = if std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new(u64::from(frames) * 1000);
+    let mut hash = Fnv::new();
+    hash.bytes(&graph_bytes);
+    hash.floats(strands.points.iter().flat_map(|p| p.to_array()));
+    hash.floats(strands.radii.iter().copied());
+    if let Some(c) = &strands.colors {
+        hash.floats(c.iter().flat_map(|p| p.to_array()));
+    }
+    hash.floats(strands.root_uv.iter().flat_map(|p| p.to_array()));
+    hash.bytes(
+        &strands
+            .offsets
+            .iter()
+            .flat_map(|o| o.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    );
+    Ok(Job {
+        material,
+        strands,
+        scene,
+        settings,
+        format,
+        sequence,
+        frames,
+        pattern: sequence_pattern(&a.output, a.turntable.is_some()),
+        band,
+        graph_name,
+        args: canonical_args(a),
+        turntable: a.turntable.is_some(),
+        mode: a.turntable_mode,
+        hash,
+    })
+}
+
+impl Job {
+    /// The scene of frame `frame`: the turntable's angle is its place in the sequence.
+    pub fn frame_scene(&self, frame: u32) -> Scene {
+        if !self.turntable {
+            return self.scene.clone();
+        }
+        let index = frame - self.sequence[0];
+        let angle = 360.0 * index as f32 / self.sequence.len() as f32;
+        let turned = self.scene.orbit_rig(angle);
+        match self.mode {
+            TurntableMode::Object => turned,
+            TurntableMode::Lights => Scene {
+                lights: turned.lights,
+                ..self.scene.clone()
+            },
+        }
+    }
+
+    /// The settings hash of a frame: the graph file, the strands, the frame's scene (camera,
+    /// lights, background, head) and the size and samples, everything its pixels depend on.
+    pub fn settings_hash(&self, scene: &Scene) -> String {
+        let mut h = self.hash;
+        h.bytes(format!("{scene:?}").as_bytes());
+        let s = &self.settings;
+        h.bytes(format!("{}x{}x{}", s.width, s.height, s.samples).as_bytes());
+        format!("{:016x}", h.0)
+    }
+}
+
+/// Runs `tress render`.
+pub fn run(a: &RenderArgs) -> CliResult {
+    let job = prepare(a)?;
+    let frames = job.frames.len() as u64;
+    let bar = if !a.quiet && std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(frames * 1000);
         bar.set_style(
             ProgressStyle::with_template(
                 "{spinner} {msg} [{bar:40}] {percent:>3}% {elapsed}/{eta}",
@@ -243,42 +626,65 @@ pub fn run(a: &RenderArgs) -> CliResult {
         None
     };
     let cancel = AtomicBool::new(false);
-    for frame in 0..frames {
-        let mut frame_scene = scene.clone();
-        if a.turntable.is_some() {
-            frame_scene.camera = scene.camera.orbit(360.0 * frame as f32 / frames as f32);
-        }
-        let base = u64::from(frame) * 1000;
+    let command = format!(
+        "tress render {}",
+        job.args
+            .iter()
+            .map(|w| shell_quote(w))
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    for (i, &frame) in job.frames.iter().enumerate() {
+        let scene = job.frame_scene(frame);
+        let base = i as u64 * 1000;
         let progress = |f: f32| {
             if let Some(b) = &bar {
                 b.set_position(base + (f.clamp(0.0, 1.0) * 1000.0) as u64);
             }
         };
-        let aovs = tress_render::render(
-            &frame_scene,
-            &strands,
-            &material,
-            &settings,
-            &progress,
-            &cancel,
-        )
+        let aovs = match job.band {
+            Some((_, rows)) => tress_render::render_band(
+                &scene,
+                &job.strands,
+                &job.material,
+                &job.settings,
+                rows,
+                &progress,
+                &cancel,
+            ),
+            None => tress_render::render(
+                &scene,
+                &job.strands,
+                &job.material,
+                &job.settings,
+                &progress,
+                &cancel,
+            ),
+        }
         .map_err(|e| CliError::new(format!("render: {e}")))?;
-        let frame_tag = a.turntable.map(|_| frame);
         let write_err = |p: &Path, e: tress_render::OutputError| {
             CliError::new(format!("{}: cannot write: {e}", p.display()))
         };
-        match format {
+        match job.format {
             Format::Exr => {
-                let p = frame_path(&a.output, frame_tag, None);
-                tress_render::write_exr_atomic(&p, &aovs).map_err(|e| write_err(&p, e))?;
+                let p = frame_path(&job.pattern, frame, None);
+                let info = tress_render::ExrInfo {
+                    graph: job.graph_name.clone(),
+                    command: command.clone(),
+                    settings_hash: job.settings_hash(&scene),
+                    tile: job.band.map(|(t, _)| format!("{}/{}", t.k, t.n)),
+                    full_size: (job.settings.width, job.settings.height),
+                    y0: job.band.map_or(0, |(_, rows)| rows.0),
+                };
+                tress_render::write_exr_atomic(&p, &aovs, &info).map_err(|e| write_err(&p, e))?;
             }
             Format::Png => {
-                let p = frame_path(&a.output, frame_tag, None);
+                let p = frame_path(&job.pattern, frame, None);
                 tress_render::write_png_atomic(&p, &aovs, "beauty", a.exposure)
                     .map_err(|e| write_err(&p, e))?;
                 if a.aovs {
                     for name in tress_render::AOV_NAMES.iter().filter(|n| **n != "beauty") {
-                        let p = frame_path(&a.output, frame_tag, Some(name));
+                        let p = frame_path(&job.pattern, frame, Some(name));
                         tress_render::write_png_atomic(&p, &aovs, name, a.exposure)
                             .map_err(|e| write_err(&p, e))?;
                     }
@@ -306,11 +712,58 @@ mod tests {
 
     #[test]
     fn frame_and_aov_names() {
-        let p = Path::new("out/shot.png");
-        assert_eq!(frame_path(p, None, None), Path::new("out/shot.png"));
+        let p = Path::new("out/shot.####.png");
+        assert_eq!(frame_path(p, 1001, None), Path::new("out/shot.1001.png"));
         assert_eq!(
-            frame_path(p, Some(3), Some("tt")),
-            Path::new("out/shot_0003.tt.png")
+            frame_path(p, 1003, Some("tt")),
+            Path::new("out/shot.1003.tt.png")
         );
+        assert_eq!(
+            frame_path(Path::new("a/s_%04d.exr"), 7, None),
+            Path::new("a/s_0007.exr")
+        );
+        assert_eq!(
+            frame_path(Path::new("s.%d.exr"), 1234, None),
+            Path::new("s.1234.exr")
+        );
+        assert_eq!(
+            frame_path(Path::new("s.##.exr"), 1234, None),
+            Path::new("s.1234.exr")
+        );
+        assert_eq!(
+            sequence_pattern(Path::new("out/spin.exr"), true),
+            Path::new("out/spin.####.exr")
+        );
+        assert_eq!(
+            sequence_pattern(Path::new("out/spin.exr"), false),
+            Path::new("out/spin.exr")
+        );
+        // A `%` that is not a frame pattern stays.
+        assert_eq!(
+            frame_path(Path::new("100%.png"), 1, None),
+            Path::new("100%.png")
+        );
+    }
+
+    #[test]
+    fn frame_lists_and_tiles_parse_and_refuse_nonsense() {
+        assert_eq!(
+            parse_frames("1001-1003,1007"),
+            Ok(FrameList(vec![(1001, 1003), (1007, 1007)]))
+        );
+        assert!(parse_frames("1003-1001").is_err());
+        assert!(parse_frames("a-b").is_err());
+        assert!(parse_frames("").is_err());
+        assert_eq!(parse_tile("2/3"), Ok(TileArg { k: 2, n: 3 }));
+        for bad in ["0/3", "4/3", "2", "x/y", "1/0"] {
+            assert!(parse_tile(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn shell_words_are_quoted_only_when_needed() {
+        assert_eq!(shell_quote("graphs/blonde.json"), "graphs/blonde.json");
+        assert_eq!(shell_quote("shot.####.exr"), "'shot.####.exr'");
+        assert_eq!(shell_quote("it's"), r"'it'\''s'");
     }
 }

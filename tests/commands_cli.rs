@@ -74,7 +74,8 @@ fn render_turntable_writes_numbered_frames_and_exr() {
         "-o",
         out.to_str().unwrap(),
     ]);
-    for f in ["spin_0000.exr", "spin_0001.exr"] {
+    // A sequence whose name has no `#` gets `.FFFF` before the extension, from 1001.
+    for f in ["spin.1001.exr", "spin.1002.exr"] {
         let bytes = std::fs::read(d.join(f)).unwrap();
         assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "{f} is not OpenEXR");
     }

@@ -27,7 +27,10 @@ use rayon::prelude::*;
 use tress_shading::Rgb;
 
 pub use ext::{CompiledMaterial, Ellipsoid, StrandSet};
-pub use output::{aov_rgb8, encode_png, write_exr_atomic, write_png_atomic, OutputError};
+pub use output::{
+    aov_rgb8, encode_exr, encode_png, read_exr, write_exr_atomic, write_png_atomic, ExrInfo,
+    OutputError,
+};
 pub use scene::{
     framing_bounds, light_preset, Camera, Light, LightKind, Scene, SceneError, DEFAULT_BACKGROUND,
     DEFAULT_FOV_Y_DEG, DEFAULT_HEAD_COLOR, LIGHT_PRESETS,
@@ -232,6 +235,53 @@ impl Aovs {
         })
     }
 
+    /// The rows `y0..y1` of the images (a band of the picture), as images of their own.
+    pub fn rows(&self, y0: u32, y1: u32) -> Aovs {
+        let w = self.width as usize;
+        let (a, b) = (y0 as usize * w, y1 as usize * w);
+        Aovs {
+            width: self.width,
+            height: y1 - y0,
+            beauty: self.beauty[a..b].to_vec(),
+            r: self.r[a..b].to_vec(),
+            tt: self.tt[a..b].to_vec(),
+            trt: self.trt[a..b].to_vec(),
+            glint: self.glint[a..b].to_vec(),
+            back: self.back[a..b].to_vec(),
+            forward: self.forward[a..b].to_vec(),
+            head: self.head[a..b].to_vec(),
+            alpha: self.alpha[a..b].to_vec(),
+            depth: self.depth[a..b].to_vec(),
+            background: self.background,
+        }
+    }
+
+    /// Joins bands top to bottom into one image (the inverse of [`Aovs::rows`]); `None` if
+    /// there are none or their widths differ.
+    pub fn stack(bands: &[Aovs]) -> Option<Aovs> {
+        let first = bands.first()?;
+        if bands.iter().any(|b| b.width != first.width) {
+            return None;
+        }
+        let cat_rgb = |f: fn(&Aovs) -> &Vec<Rgb>| bands.iter().flat_map(f).copied().collect();
+        let cat = |f: fn(&Aovs) -> &Vec<f32>| bands.iter().flat_map(f).copied().collect();
+        Some(Aovs {
+            width: first.width,
+            height: bands.iter().map(|b| b.height).sum(),
+            beauty: cat_rgb(|a| &a.beauty),
+            r: cat_rgb(|a| &a.r),
+            tt: cat_rgb(|a| &a.tt),
+            trt: cat_rgb(|a| &a.trt),
+            glint: cat_rgb(|a| &a.glint),
+            back: cat_rgb(|a| &a.back),
+            forward: cat_rgb(|a| &a.forward),
+            head: cat_rgb(|a| &a.head),
+            alpha: cat(|a| &a.alpha),
+            depth: cat(|a| &a.depth),
+            background: first.background,
+        })
+    }
+
     /// A scalar AOV by name (`alpha`, `depth`).
     pub fn scalar(&self, name: &str) -> Option<&[f32]> {
         match name {
@@ -363,8 +413,89 @@ pub fn render(
 ) -> Result<Aovs, RenderError> {
     check_inputs(scene, hair, settings)?;
     with_threads(settings.threads, || {
-        render::render_full(scene, hair, material, settings, progress, cancel)
+        render::render_full(scene, hair, material, settings, progress, cancel, None)
     })
+}
+
+/// The pixel rows `y0..y1` of horizontal band `k` of `n` (1-based) of an image `height` rows
+/// tall: the bands tile the image without gaps or overlaps, their heights differing by at
+/// most one row. `None` if `k` is not in `1..=n` or there are more bands than rows.
+pub fn band_rows(height: u32, k: u32, n: u32) -> Option<(u32, u32)> {
+    if n == 0 || k == 0 || k > n || n > height {
+        return None;
+    }
+    let at = |i: u32| (u64::from(height) * u64::from(i) / u64::from(n)) as u32;
+    Some((at(k - 1), at(k)))
+}
+
+/// Renders only the rows `y0..y1` of the image [`render`] makes (a band, for splitting a frame
+/// over machines): the result is `y1 − y0` rows tall and bit for bit those rows of the whole
+/// image. The shadow maps are built whole (every band needs all of them); of the image only
+/// the 32-pixel tile rows the band touches are rasterized and shaded.
+pub fn render_band(
+    scene: &Scene,
+    hair: &StrandSet,
+    material: &CompiledMaterial,
+    settings: &RenderSettings,
+    (y0, y1): (u32, u32),
+    progress: &(dyn Fn(f32) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Aovs, RenderError> {
+    check_inputs(scene, hair, settings)?;
+    if y0 >= y1 || y1 > settings.height {
+        return Err(RenderError::Settings(format!(
+            "rows {y0}..{y1} are not a band of an image {} rows tall",
+            settings.height
+        )));
+    }
+    with_threads(settings.threads, || {
+        render::render_full(
+            scene,
+            hair,
+            material,
+            settings,
+            progress,
+            cancel,
+            Some((y0, y1)),
+        )
+    })
+}
+
+/// A conservative estimate of the peak memory of one [`render`] (or band) of `strands`
+/// strands with `points` points in all, `lights` lights, at `settings`, bytes: the strands and
+/// their preparation, the projected and binned segments, every light's deep opacity map (with
+/// the per-worker copies its build sums), the tiles in flight and the AOV images with the
+/// copy an EXR writer makes; plus the process itself. A farm asks the queue for this much per
+/// task.
+pub fn memory_estimate(
+    strands: usize,
+    points: usize,
+    lights: usize,
+    settings: &RenderSettings,
+) -> u64 {
+    let q = render::Quality::for_settings(settings);
+    let threads = if settings.threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        settings.threads
+    } as u64;
+    let (points, segments) = (points as u64, points.saturating_sub(strands) as u64);
+    // Points, radii, tangents; per segment its point and strand index, its screen projection
+    // and about two bin entries (a segment near a tile edge is binned twice).
+    let hair = points * (12 + 4 + 12) + segments * (4 + 4 + 28 + 2 * 32);
+    // A map texel per layer: the kept float map, and during its build up to eight workers'
+    // private integer maps.
+    let texels = (q.dom_res * q.dom_res * q.dom_layers) as u64;
+    let doms = lights as u64 * texels * 4 + threads.min(8) * texels * 4;
+    // A tile in flight: K fragments per pixel while compositing, then its shading points
+    // (about 64 bytes and 32 per light each).
+    let tile = 32 * 32 * q.k as u64 * (28 + 64 + 32 * lights as u64);
+    let pixels = u64::from(settings.width) * u64::from(settings.height);
+    // Eight color AOVs and two scalar ones, the tiles' pixels they are assembled from, and
+    // the EXR writer's channel copies.
+    let image = pixels * (8 * 12 + 8) * 3;
+    let base = 48 << 20;
+    base + hair + doms + threads * tile + image
 }
 
 /// One step of a progressive preview.
@@ -650,6 +781,7 @@ impl PreviewSession {
                             (0.0, 1.0),
                             cancel,
                             true,
+                            None,
                         )?;
                         let held: usize = views.iter().map(|v| v.points.bytes()).sum();
                         if let Some(points) = points {

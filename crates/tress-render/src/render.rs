@@ -369,6 +369,7 @@ pub(crate) fn render_view(
     progress_span: (f32, f32),
     cancel: &AtomicBool,
     keep: bool,
+    rows: Option<(u32, u32)>,
 ) -> Result<(Aovs, Option<ViewPoints>), RenderError> {
     let (w, h) = (width as usize, height as usize);
     let view = View::new(p.scene, width, height);
@@ -458,8 +459,18 @@ pub(crate) fn render_view(
     let tile_entries: Vec<usize> = (0..ntiles)
         .map(|t| bins.iter().map(|b| b.of(t).len()).sum())
         .collect();
-    let mut order: Vec<usize> = (0..ntiles).collect();
+    // A band of rows `rows` (y0..y1) renders only the tile rows it touches: tiles are
+    // independent, so each is bit for bit the same tile of the whole image.
+    let (ty_lo, ty_hi) = match rows {
+        Some((y0, y1)) => (
+            y0 as usize / tile,
+            (y1 as usize).div_ceil(tile).min(tiles_y),
+        ),
+        None => (0, tiles_y),
+    };
+    let mut order: Vec<usize> = (ty_lo * tiles_x..ty_hi * tiles_x).collect();
     order.sort_by_key(|&t| std::cmp::Reverse(tile_entries[t]));
+    let nrender = order.len().max(1);
 
     let pattern = sample_pattern(samples);
     let done = AtomicUsize::new(0);
@@ -479,7 +490,7 @@ pub(crate) fn render_view(
             let out = shade_points(p, &points, cancel)?;
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
-                progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / ntiles as f32,
+                progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / nrender as f32,
             );
             Some((
                 out,
@@ -506,7 +517,14 @@ pub(crate) fn render_view(
     }
     let (outs, points): (Vec<TileOut>, Vec<Option<TilePoints>>) =
         tiles.into_iter().flatten().unzip();
-    let aovs = assemble_tiles(width, height, p.scene.background, &outs);
+    let aovs = match rows {
+        Some((y0, y1)) => {
+            let top = (ty_lo * tile) as u32;
+            let bottom = ((ty_hi * tile) as u32).min(height);
+            assemble_tiles(width, bottom - top, p.scene.background, &outs).rows(y0 - top, y1 - top)
+        }
+        None => assemble_tiles(width, height, p.scene.background, &outs),
+    };
     ph.mark("assemble");
     let kept = keep.then(|| ViewPoints {
         width,
@@ -1142,7 +1160,7 @@ fn insert(slots: &mut [Frag], count: &mut u8, rem_trans: &mut f32, rem_rep: &mut
     *count = (n_keep + 1) as u8;
 }
 
-/// Renders at full settings.
+/// Renders at full settings: the whole image, or with `rows` (y0..y1) only that band of it.
 pub(crate) fn render_full(
     scene: &Scene,
     set: &StrandSet,
@@ -1150,6 +1168,7 @@ pub(crate) fn render_full(
     settings: &RenderSettings,
     progress: &(dyn Fn(f32) + Sync),
     cancel: &AtomicBool,
+    rows: Option<(u32, u32)>,
 ) -> Result<Aovs, RenderError> {
     let q = Quality::for_settings(settings);
     progress(0.0);
@@ -1176,6 +1195,7 @@ pub(crate) fn render_full(
         (0.15, 1.0),
         cancel,
         false,
+        rows,
     )?;
     Ok(aovs)
 }

@@ -411,52 +411,74 @@ fn progress_reaches_one_and_bad_settings_are_refused() {
 }
 
 #[test]
-fn exr_has_one_layer_per_aov_and_png_is_written_atomically() {
+fn exr_is_one_part_of_aov_channels_that_reads_back_and_png_is_written_atomically() {
     let (hair, head) = small_groom(800);
     let s = scene(&hair, head);
     let a = render_with(&s, &hair, &example("red.json"), 40, 1, 0);
     let dir = std::env::temp_dir().join(format!("tress-render-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let exr_path = dir.join("out.exr");
-    write_exr_atomic(&exr_path, &a).unwrap();
+    let info = ExrInfo {
+        graph: "Red".into(),
+        command: "tress render red.json".into(),
+        settings_hash: "0123456789abcdef".into(),
+        tile: None,
+        full_size: (40, 40),
+        y0: 0,
+    };
+    write_exr_atomic(&exr_path, &a, &info).unwrap();
     let img = exr::prelude::read_all_flat_layers_from_file(&exr_path).unwrap();
-    let names: Vec<String> = img
-        .layer_data
-        .iter()
-        .map(|l| {
-            l.attributes
-                .layer_name
-                .as_ref()
-                .map(|t| t.to_string())
-                .unwrap_or_default()
-        })
-        .collect();
-    for n in AOV_NAMES {
-        assert!(
-            names.iter().any(|x| x == n),
-            "layer {n} missing from {names:?}"
-        );
-    }
-    // The beauty layer holds the linear floats exactly.
-    let beauty = img
-        .layer_data
-        .iter()
-        .find(|l| {
-            l.attributes
-                .layer_name
-                .as_ref()
-                .is_some_and(|t| t == "beauty")
-        })
-        .unwrap();
-    let g = beauty
+    assert_eq!(img.layer_data.len(), 1, "one part");
+    let layer = &img.layer_data[0];
+    assert!(layer.attributes.layer_name.is_none());
+    let mut names: Vec<String> = layer
         .channel_data
         .list
         .iter()
-        .find(|c| c.name.to_string() == "G")
-        .unwrap();
-    let got: Vec<f32> = g.sample_data.values_as_f32().collect();
-    let want: Vec<f32> = a.beauty.iter().map(|c| c.y).collect();
-    assert_eq!(got, want);
+        .map(|c| c.name.to_string())
+        .collect();
+    names.sort();
+    let mut want: Vec<String> = ["R", "G", "B", "A", "depth.Z"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for aov in ["r", "tt", "trt", "glint", "back", "forward", "head"] {
+        for c in ["R", "G", "B"] {
+            want.push(format!("{aov}.{c}"));
+        }
+    }
+    want.sort();
+    assert_eq!(names, want);
+    // The beauty's G and the alpha hold the linear floats exactly.
+    let ch = |n: &str| -> Vec<f32> {
+        let c = layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name.to_string() == n)
+            .unwrap();
+        c.sample_data.values_as_f32().collect()
+    };
+    assert_eq!(ch("G"), a.beauty.iter().map(|c| c.y).collect::<Vec<f32>>());
+    assert_eq!(ch("A"), a.alpha);
+    assert_eq!(ch("tt.B"), a.tt.iter().map(|c| c.z).collect::<Vec<f32>>());
+    // What tress reads back is what it wrote, and writing it again gives the same bytes
+    // (the attributes are in a fixed order).
+    let (back_aovs, back_info) = read_exr(&exr_path).unwrap();
+    assert_eq!(back_info, info);
+    assert_eq!(back_aovs.beauty, a.beauty);
+    assert_eq!(back_aovs.depth, a.depth);
+    assert_eq!(
+        encode_exr(&a, &info).unwrap(),
+        std::fs::read(&exr_path).unwrap()
+    );
+    // A band at the wrong place is refused.
+    let off = ExrInfo {
+        y0: 1,
+        ..info.clone()
+    };
+    assert!(encode_exr(&a, &off).is_err());
+    std::fs::remove_file(&exr_path).unwrap();
 
     let png_path = dir.join("out.png");
     write_png_atomic(&png_path, &a, "beauty", 1.0).unwrap();
@@ -469,7 +491,7 @@ fn exr_has_one_layer_per_aov_and_png_is_written_atomically() {
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(left.len(), 2, "{left:?}");
+    assert_eq!(left.len(), 1, "{left:?}");
     let e = write_png_atomic(&dir.join("missing/x.png"), &a, "beauty", 0.0).unwrap_err();
     assert!(e.to_string().contains("missing"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -699,4 +721,35 @@ fn a_kept_view_is_not_reused_with_other_shadow_maps() {
     let after = preview_images(Some(&mut session), &s, &hair, &m, &one);
     assert_eq!(after, preview_images(None, &s, &hair, &m, &one));
     assert_eq!(after.last().unwrap(), &render_with(&s, &hair, &m, 96, 1, 2));
+}
+
+#[test]
+fn a_band_is_bit_for_bit_those_rows_of_the_whole_image() {
+    let (hair, head) = small_groom(800);
+    let s = scene(&hair, head);
+    let m = example("blonde.json");
+    // 70 rows: bands that start and end inside 32-pixel tiles.
+    let settings = RenderSettings {
+        width: 48,
+        height: 70,
+        samples: 2,
+        threads: 2,
+        seed: 0,
+        exposure: 0.0,
+    };
+    let cancel = AtomicBool::new(false);
+    let whole = render(&s, &hair, &m, &settings, &|_| {}, &cancel).unwrap();
+    let mut bands = Vec::new();
+    for k in 1..=3 {
+        let rows = band_rows(70, k, 3).unwrap();
+        let band = render_band(&s, &hair, &m, &settings, rows, &|_| {}, &cancel).unwrap();
+        assert_eq!(band, whole.rows(rows.0, rows.1), "band {k}");
+        bands.push(band);
+    }
+    assert_eq!(Aovs::stack(&bands).unwrap(), whole);
+    assert_eq!(band_rows(70, 1, 3), Some((0, 23)));
+    assert_eq!(band_rows(70, 3, 3), Some((46, 70)));
+    assert_eq!(band_rows(2, 1, 3), None);
+    assert_eq!(band_rows(10, 4, 3), None);
+    assert!(render_band(&s, &hair, &m, &settings, (5, 71), &|_| {}, &cancel).is_err());
 }
