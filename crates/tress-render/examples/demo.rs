@@ -69,7 +69,9 @@ fn main() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(0.0);
-    let graph = std::env::var("GRAPH").unwrap_or_else(|_| "/work/main/graphs/brunette.json".into());
+    let graph = std::env::var("GRAPH").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../graphs/brunette.json").into()
+    });
     let mat =
         tress_graph::compile_file(std::path::Path::new(&graph)).unwrap_or_else(|e| panic!("{e}"));
     let settings = RenderSettings {
@@ -99,7 +101,7 @@ fn main() {
     );
     for n in ["beauty", "r", "trt", "tt", "alpha"] {
         write_png_atomic(
-            std::path::Path::new(&format!("/tmp/demo_{n}.png")),
+            &std::env::temp_dir().join(format!("demo_{n}.png")),
             &img,
             n,
             exposure,

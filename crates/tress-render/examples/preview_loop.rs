@@ -13,7 +13,7 @@ fn main() {
         println!("{:.1} ms", t.as_secs_f64() * 1e3);
         if std::env::var_os("SAVE").is_some() {
             tress_render::write_png_atomic(
-                std::path::Path::new("/tmp/preview.png"),
+                &std::env::temp_dir().join("preview.png"),
                 &img,
                 "beauty",
                 0.0,
