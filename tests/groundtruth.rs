@@ -115,12 +115,12 @@ fn triple(v: &Value, key: &str) -> [f64; 3] {
     [0, 1, 2].map(|i| a[i].as_f64().unwrap())
 }
 
-/// The hair file of a scene: the committed hair balls, or tress's own seeded head groom.
+/// The hair file of a scene: the committed hair balls and slab, or tress's own seeded head groom.
 fn hair_of(scene: &Value, work: &Path) -> PathBuf {
     let g = &scene["groom"];
     let (strands, seed) = (g["strands"].as_u64().unwrap(), g["seed"].as_u64().unwrap());
     match g["kind"].as_str().unwrap() {
-        "ball" => PathBuf::from(format!("{DATA}/hair/ball_{strands}_{seed}.hair")),
+        kind @ ("ball" | "slab") => PathBuf::from(format!("{DATA}/hair/{kind}_{strands}_{seed}.hair")),
         "head" => {
             let out = work.join(format!("head_{strands}_{seed}.hair"));
             if !out.exists() {

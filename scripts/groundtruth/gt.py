@@ -51,6 +51,15 @@ def ball_strands(n, seed, n_pts=16, length=1.5, r_root=0.004, r_tip=0.002, gravi
         pts[:, k] = np.where(r < 1.01, p / r * 1.01, p)
     return pts, np.tile(np.linspace(2 * r_root, 2 * r_tip, n_pts), (n, 1))
 
+def slab_strands(n, seed, n_pts=16, width=2.4, depth=0.5, length=3.0, d_root=0.008, d_tip=0.006):
+    """A curtain of straight, parallel, vertical strands (the layered model's own geometry, and
+    dense: about 40 hairs deep seen from the front)."""
+    rng = np.random.default_rng(seed)
+    x, z = rng.uniform(-width / 2, width / 2, n), rng.uniform(-depth / 2, depth / 2, n)
+    pts = np.zeros((n, n_pts, 3)); pts[:, :, 0] = x[:, None]; pts[:, :, 2] = z[:, None]
+    pts[:, :, 1] = np.linspace(length / 2, -length / 2, n_pts)[None, :]
+    return pts, np.tile(np.linspace(d_root, d_tip, n_pts), (n, 1))
+
 def write_hair(path, pts, thick):
     n, m, _ = pts.shape
     hdr = b'HAIR' + struct.pack('<IIII', n, n * m, 1 | 2 | 4, m - 1) + struct.pack('<f', float(thick[0, 0])) \
@@ -96,21 +105,26 @@ def pick(cfg, names):
     return [scenes[n] for n in names] if names else cfg['scenes']
 
 def ball_file(s):
+    """The committed hair file of a generated groom (hair balls and slabs)."""
     g = s['groom']
-    return os.path.join(DATA, 'hair', 'ball_%d_%d.hair' % (g['strands'], g['seed']))
+    return os.path.join(DATA, 'hair', '%s_%d_%d.hair' % (g['kind'], g['strands'], g['seed']))
 
 def head_of(s):
-    return HEAD_ELLIPSOID if s['groom']['kind'] == 'head' else {'center': [0, 0, 0], 'radii': [BALL_CORE] * 3}
+    """The head occluder: tress's head ellipsoid, the ball's core, or none for a slab."""
+    kind = s['groom']['kind']
+    if kind == 'head':
+        return HEAD_ELLIPSOID
+    return {'center': [0, 0, 0], 'radii': [BALL_CORE] * 3} if kind == 'ball' else None
 
 def hair_path(s, work):
-    return ball_file(s) if s['groom']['kind'] == 'ball' else os.path.join(work, s['name'], 'hair.hair')
+    return os.path.join(work, s['name'], 'hair.hair') if s['groom']['kind'] == 'head' else ball_file(s)
 
 def tress_scene(s):
     c = s['camera']
     return {'camera': {'eye': c['eye'], 'target': c['target'], 'up': [0, 1, 0], 'fov_y_deg': c['fov_deg']},
             'lights': [{'type': 'directional', 'direction': l['direction'], 'color': [1, 1, 1],
                         'intensity': l['intensity']} for l in s['lights']],
-            'background': [0, 0, 0], 'head': dict(head_of(s), color=[HEAD_ALBEDO] * 3)}
+            'background': [0, 0, 0], 'head': dict(head_of(s), color=[HEAD_ALBEDO] * 3) if head_of(s) else None}
 
 def tress_graph(s):
     m = s['material']
@@ -135,10 +149,11 @@ def make(a, cfg):
         json.dump(tress_graph(s), open(os.path.join(d, 'physical.json'), 'w'), indent=1)
         json.dump(tress_single_graph(s), open(os.path.join(d, 'single.json'), 'w'), indent=1)
         g = s['groom']
-        if g['kind'] == 'ball':
+        if g['kind'] in ('ball', 'slab'):
             if not os.path.exists(ball_file(s)):
                 os.makedirs(os.path.dirname(ball_file(s)), exist_ok=True)
-                write_hair(ball_file(s), *ball_strands(g['strands'], g['seed']))
+                grow = ball_strands if g['kind'] == 'ball' else slab_strands
+                write_hair(ball_file(s), *grow(g['strands'], g['seed']))
         else:
             subprocess.run([a.tress, 'hair', 'generate', '--shape', 'head', '--strands', str(g['strands']),
                             '--seed', str(g['seed']), '-o', hair_path(s, a.work)], check=True, stdout=subprocess.DEVNULL)
@@ -156,12 +171,13 @@ def mitsuba_render(s, work, spp, seed, cfg):
                      'film': {'type': 'hdrfilm', 'width': size, 'height': size, 'rfilter': {'type': 'box'},
                               'pixel_format': 'rgb'},
                      'sampler': {'type': 'independent', 'sample_count': spp, 'seed': seed}},
-          'head': {'type': 'obj', 'filename': ellipsoid_obj(work, h),
-                   'bsdf': {'type': 'diffuse', 'reflectance': {'type': 'rgb', 'value': [HEAD_ALBEDO] * 3}}},
           'hair': {'type': 'bsplinecurve', 'filename': os.path.join(work, s['name'], 'curves.txt'),
                    'bsdf': {'type': 'hair', 'eumelanin': m['eumelanin'], 'pheomelanin': m['pheomelanin'],
                             'longitudinal_roughness': m['beta_m'], 'azimuthal_roughness': m['beta_n'],
                             'scale_tilt': 2.0, 'int_ior': 1.55}}}
+    if h:
+        sd['head'] = {'type': 'obj', 'filename': ellipsoid_obj(work, h),
+                      'bsdf': {'type': 'diffuse', 'reflectance': {'type': 'rgb', 'value': [HEAD_ALBEDO] * 3}}}
     for i, l in enumerate(s['lights']):
         sd['light%d' % i] = {'type': 'directional', 'direction': [-x for x in l['direction']],
                              'irradiance': {'type': 'rgb', 'value': [l['intensity']] * 3}}
