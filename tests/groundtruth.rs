@@ -120,7 +120,9 @@ fn hair_of(scene: &Value, work: &Path) -> PathBuf {
     let g = &scene["groom"];
     let (strands, seed) = (g["strands"].as_u64().unwrap(), g["seed"].as_u64().unwrap());
     match g["kind"].as_str().unwrap() {
-        kind @ ("ball" | "slab") => PathBuf::from(format!("{DATA}/hair/{kind}_{strands}_{seed}.hair")),
+        kind @ ("ball" | "slab") => {
+            PathBuf::from(format!("{DATA}/hair/{kind}_{strands}_{seed}.hair"))
+        }
         "head" => {
             let out = work.join(format!("head_{strands}_{seed}.hair"));
             if !out.exists() {
