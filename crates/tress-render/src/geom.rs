@@ -102,6 +102,14 @@ impl<'a> Hair<'a> {
         (p[i], p[i + 1], r[i], r[i + 1])
     }
 
+    /// The strand's radius at parameter `u` of segment `s`.
+    #[inline]
+    pub fn radius_on(&self, s: usize, u: f32) -> f32 {
+        let i = self.prep.seg_point[s] as usize;
+        let r = &self.set.radii;
+        r[i] + (r[i + 1] - r[i]) * u
+    }
+
     /// Position, tangent, strand id, t along the strand and root UV at parameter `u` of
     /// segment `s`.
     #[inline]

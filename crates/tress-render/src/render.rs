@@ -69,6 +69,19 @@ struct LightAt {
     n: f32,
 }
 
+/// How far toward the light (scene units) the hairs in front of a visible point start: the
+/// camera ray that reached the point crossed no hair, and the ray to the light runs within a
+/// hair's width of it for `2r / sin α` (α the angle between them), so no hair stands there
+/// either. A deep opacity map knows nothing of the camera and counts hairs in that corridor,
+/// which shadowed the front of dense hair (shadow hiding, the opposition effect: 0.65 of the
+/// path tracer's direct light on a slab 40 hairs deep, 0.89 with the corridor). Capped at 100
+/// radii, where light and view nearly coincide.
+#[inline]
+fn shared_corridor(radius: f32, wi: Vec3, wo: Vec3) -> f32 {
+    let sin = wi.cross(wo).length();
+    (2.0 * radius / sin.max(0.02)).min(100.0 * radius)
+}
+
 /// The fiber frame of a hair point seen from `wo`: x along the tangent, z the view
 /// direction's part normal to it, y completing the right-handed frame.
 #[inline]
@@ -1007,16 +1020,22 @@ fn gather_tile(
                     let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
                     let wo = (view.eye - pos).normalize_or(-view.fwd);
                     let frame = fiber_frame(tan, wo);
+                    let radius = p.hair.radius_on(f.seg as usize, f.u);
                     for (l, dom) in p.scene.lights.iter().zip(p.doms) {
                         let inc = l.incident(pos);
                         let vis = match &p.scene.head {
                             Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
                             None => 1.0,
                         };
+                        let n = if vis > 0.0 {
+                            dom.hair_count(pos + inc.wi * shared_corridor(radius, inc.wi, wo))
+                        } else {
+                            0.0
+                        };
                         tp.lights.push(LightAt {
                             wi_fiber: to_frame(&frame, inc.wi),
                             irradiance: inc.irradiance * vis,
-                            n: if vis > 0.0 { dom.hair_count(pos) } else { 0.0 },
+                            n,
                         });
                     }
                     tp.points.push(ShadePoint {
