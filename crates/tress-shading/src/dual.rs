@@ -1080,17 +1080,22 @@ fn with_back_terms(mut t: Terms, d_b: f32, series: BackSeries) -> Terms {
 /// the products of the global term into subnormal floats, which are slow.
 const LN_MIN_THROUGH: f32 = -69.0;
 
+/// A hair count as the global terms read it: `None` for no hair (n ≤ 0 or NaN), else n capped
+/// at a million (a huge count is as dark as that).
+#[inline]
+fn hairs_in_front(n: f32) -> Option<f32> {
+    (n > 0.0).then(|| n.min(1e6))
+}
+
 /// The global terms of a light behind exactly `n` hairs on the ray (the production
 /// approximation of the eval contract): `T_f = d_f ā_f^n`, `σ_f² = n β̄_f²`, δ = 0 for n ≥ 1; for
 /// 0 < n < 1 both blend linearly from "no hair" (T_f = δ = 1), so T_f and δ are continuous and
 /// T_f − δ ≥ 0. `forward` gives the clamped ā_f and β̄_f² at θ_i.
 #[inline]
 fn exact_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> ForwardScatter {
-    // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
-    if n.is_nan() || n <= 0.0 {
+    let Some(n) = hairs_in_front(n) else {
         return ForwardScatter::none();
-    }
-    let n = n.min(1e6);
+    };
     let (af, beta_f2) = forward();
     let sigma_f2 = (beta_f2 * n).into();
     if n < 1.0 {
@@ -1124,11 +1129,9 @@ fn exact_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> Fo
 #[inline]
 fn expected_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> ForwardScatter {
     use crate::simd::F4;
-    // NaN and n ≤ 0 mean no hair; a huge n is as dark as a million hairs.
-    if n.is_nan() || n <= 0.0 {
+    let Some(n) = hairs_in_front(n) else {
         return ForwardScatter::none();
-    }
-    let n = n.min(1e6);
+    };
     let (af, beta_f2) = forward();
     let af = af.min(Vec3A::ONE);
     let x = af * n;
@@ -1164,10 +1167,10 @@ fn expected_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) ->
 /// fraction δ = e^−n of [`expected_count`] (T_f = δ: nothing is scattered forward).
 #[inline]
 pub fn direct_only(n: f32) -> ForwardScatter {
-    if n.is_nan() || n <= 0.0 {
+    let Some(n) = hairs_in_front(n) else {
         return ForwardScatter::none();
-    }
-    let delta = crate::lanes::exp4(crate::simd::F4::splat(-n.min(1e6))).to_array()[0];
+    };
+    let delta = crate::lanes::exp4(crate::simd::F4::splat(-n)).to_array()[0];
     ForwardScatter {
         t_f: Vec3::splat(delta),
         sigma_f2: Vec3::ZERO,
