@@ -4,10 +4,13 @@
 //! does fewer loads and less arithmetic per point. Each specialised op computes exactly what
 //! [`run`](super::run) computes, operation for operation on the same f32 values.
 
-use super::{
+use super::patch::Patch;
+use super::program::{
     fast_floor, hsv_to_rgb, keyed_random, lerp, operands, put, rgb_to_hsv, run, splat, MathOp, Op,
-    Patch, ShadingContext, Texture, GLINT_ANGLE_STEP_DEG, R,
+    R,
 };
+use super::{ShadingContext, GLINT_ANGLE_STEP_DEG};
+use crate::texture::Texture;
 use glam::Vec3A;
 use std::sync::Arc;
 

@@ -10,7 +10,9 @@
 //! out of the clamp with the same bits, except a −0.0 against a bound of 0 (the clamp turns it
 //! into +0.0), which is why ranges also track that a value is never −0.0 nor negative.
 
-use super::{MathOp, Op, Patch, ShadingContext, R};
+use super::patch::Patch;
+use super::program::{MathOp, Op, R};
+use super::ShadingContext;
 use glam::Vec3A;
 
 /// Bounds beyond this count as unknown (far below f32::MAX: products of two known values
