@@ -1,0 +1,602 @@
+//! Rasterization: strands projected as camera-facing ribbons, binned, drawn with analytic
+//! coverage into a per-pixel A-buffer (K nearest fragments plus a merged remainder), and the
+//! fragments composited front to back into the shading points of a tile (with their lights'
+//! shadow queries, everything that does not depend on the material).
+
+use crate::tile::{HeadLight, LightAt, PixelBase, Prepared, Quality, ShadePoint, TilePoints};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glam::{Vec2, Vec3};
+use tress_shading::Rgb;
+
+use crate::ext::{Ellipsoid, ShadingContext};
+use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid};
+use crate::scene::Scene;
+
+/// Segment id marking the head occluder's fragment.
+pub(crate) const HEAD: u32 = u32::MAX;
+/// Fragments below this coverage are dropped.
+pub(crate) const MIN_COVERAGE: f32 = 1.0 / 4096.0;
+/// Fragments weighing less than this in the pixel are not shaded (they still occlude).
+pub(crate) const MIN_WEIGHT: f32 = 1.0 / 512.0;
+
+/// One segment in screen space.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct ScreenSeg {
+    pub(crate) a: Vec2,
+    pub(crate) b: Vec2,
+    pub(crate) za: f32,
+    pub(crate) zb: f32,
+    /// Half widths in pixels at a and b.
+    pub(crate) wa: f32,
+    pub(crate) wb: f32,
+}
+
+/// One fragment: a segment's (or the head's) coverage of one pixel.
+#[derive(Clone, Copy)]
+pub(crate) struct Frag {
+    pub(crate) depth: f32,
+    pub(crate) cov: f32,
+    pub(crate) seg: u32,
+    pub(crate) u: f32,
+    /// Centroid of the covered part of the fiber, as h ∈ [−1, 1].
+    pub(crate) h: f32,
+    /// Half length of the covered part, in h units.
+    pub(crate) h_half: f32,
+}
+
+pub(crate) const EMPTY: Frag = Frag {
+    depth: f32::INFINITY,
+    cov: 0.0,
+    seg: HEAD - 1,
+    u: 0.0,
+    h: 0.0,
+    h_half: 0.0,
+};
+
+pub(crate) struct View {
+    pub(crate) eye: Vec3,
+    pub(crate) right: Vec3,
+    pub(crate) up: Vec3,
+    pub(crate) fwd: Vec3,
+    pub(crate) f: f32,
+    pub(crate) cx: f32,
+    pub(crate) cy: f32,
+}
+
+impl View {
+    pub(crate) fn new(scene: &Scene, w: u32, h: u32) -> View {
+        let c = &scene.camera;
+        let fwd = (c.target - c.eye).normalize();
+        let right = fwd.cross(c.up).normalize();
+        let up = right.cross(fwd);
+        let f = 0.5 * h as f32 / (0.5 * c.fov_y_deg.to_radians()).tan();
+        View {
+            eye: c.eye,
+            right,
+            up,
+            fwd,
+            f,
+            cx: 0.5 * w as f32,
+            cy: 0.5 * h as f32,
+        }
+    }
+    /// Pixel position and camera depth.
+    #[inline]
+    pub(crate) fn project(&self, p: Vec3) -> (Vec2, f32) {
+        let c = p - self.eye;
+        let z = c.dot(self.fwd);
+        let k = self.f / z;
+        (
+            Vec2::new(
+                self.cx + c.dot(self.right) * k,
+                self.cy - c.dot(self.up) * k,
+            ),
+            z,
+        )
+    }
+    /// Unnormalized ray direction through pixel position q.
+    #[inline]
+    pub(crate) fn ray(&self, q: Vec2) -> Vec3 {
+        self.fwd + self.right * ((q.x - self.cx) / self.f) - self.up * ((q.y - self.cy) / self.f)
+    }
+}
+
+/// The deterministic sub-pixel sample positions (offsets in [0,1)², an R2 sequence; one
+/// sample sits at the pixel center).
+pub(crate) fn sample_pattern(n: u32) -> Vec<Vec2> {
+    let n = n.max(1);
+    if n == 1 {
+        return vec![Vec2::splat(0.5)];
+    }
+    let (a1, a2) = (0.754_877_7_f64, 0.569_840_3_f64);
+    (0..n)
+        .map(|i| {
+            let i = i as f64;
+            Vec2::new(
+                ((0.5 + a1 * i).fract()) as f32,
+                ((0.5 + a2 * i).fract()) as f32,
+            )
+        })
+        .collect()
+}
+
+/// One chunk's binned segments, sorted by tile (a copy of each screen segment, so a tile
+/// reads its segments sequentially: an index into the projected list would cost a cache
+/// miss per segment).
+pub(crate) struct ChunkBins {
+    /// Where each tile's entries start, plus the end.
+    pub(crate) starts: Vec<u32>,
+    pub(crate) entries: Vec<(u32, ScreenSeg)>,
+}
+
+impl ChunkBins {
+    /// A counting sort of `(tile, segment)` pairs by tile, keeping the segment order.
+    pub(crate) fn sort(
+        pairs: &[(u32, u32)],
+        segs: &[Option<ScreenSeg>],
+        ntiles: usize,
+    ) -> ChunkBins {
+        let mut starts = vec![0u32; ntiles + 1];
+        for &(t, _) in pairs {
+            starts[t as usize + 1] += 1;
+        }
+        for i in 0..ntiles {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut entries = vec![(0u32, ScreenSeg::default()); pairs.len()];
+        for &(t, s) in pairs {
+            if let Some(g) = segs[s as usize] {
+                entries[fill[t as usize] as usize] = (s, g);
+                fill[t as usize] += 1;
+            }
+        }
+        ChunkBins { starts, entries }
+    }
+
+    /// The entries of tile `t`.
+    #[inline]
+    pub(crate) fn of(&self, t: usize) -> &[(u32, ScreenSeg)] {
+        &self.entries[self.starts[t] as usize..self.starts[t + 1] as usize]
+    }
+}
+
+/// The head as seen through one pixel.
+#[derive(Clone, Copy)]
+pub(crate) struct HeadHit {
+    pub(crate) pos: Vec3,
+    /// Depth beyond which everything is hidden (∞ unless the head covers the whole pixel).
+    pub(crate) cull: f32,
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub(crate) fn render_tile(
+    p: &Prepared,
+    view: &View,
+    bins: &[ChunkBins],
+    tile: usize,
+    (x0, y0, tw, th): (usize, usize, usize, usize),
+    pattern: &[Vec2],
+    q: &Quality,
+    cancel: &AtomicBool,
+) -> Option<TilePoints> {
+    let k = q.k;
+    let npx = tw * th;
+    let mut frags = vec![EMPTY; npx * k];
+    let mut count = vec![0u8; npx];
+    let mut rem_trans = vec![1.0f32; npx];
+    let mut rem_rep = vec![EMPTY; npx];
+    let inv_s = 1.0 / pattern.len() as f32;
+
+    // The head first: its full-coverage depth culls the hair behind it.
+    let mut heads: Vec<Option<HeadHit>> = vec![None; npx];
+    if let Some(e) = &p.scene.head {
+        for py in 0..th {
+            for px in 0..tw {
+                let i = py * tw + px;
+                let base = Vec2::new((x0 + px) as f32, (y0 + py) as f32);
+                let mut hits = 0u32;
+                let mut pos = Vec3::ZERO;
+                let mut depth = 0.0;
+                let mut far = 0.0f32;
+                for off in pattern {
+                    let d = view.ray(base + *off);
+                    if let Some(t) = ray_ellipsoid(e, view.eye, d) {
+                        hits += 1;
+                        pos += view.eye + d * t;
+                        depth += t; // d·fwd = 1, so t is the camera depth
+                        far = far.max(t);
+                    }
+                }
+                if hits > 0 {
+                    let cov = hits as f32 * inv_s;
+                    let hh = hits as f32;
+                    heads[i] = Some(HeadHit {
+                        pos: pos / hh,
+                        cull: if hits as usize == pattern.len() {
+                            far
+                        } else {
+                            f32::INFINITY
+                        },
+                    });
+                    insert(
+                        &mut frags[i * k..(i + 1) * k],
+                        &mut count[i],
+                        &mut rem_trans[i],
+                        &mut rem_rep[i],
+                        Frag {
+                            depth: depth / hh,
+                            cov,
+                            seg: HEAD,
+                            u: 0.0,
+                            h: 0.0,
+                            h_half: 0.0,
+                        },
+                    );
+                }
+            }
+        }
+    }
+
+    let (fx0, fy0) = (x0 as f32, y0 as f32);
+    // Per sample, u and the signed axis distance at the left edge of the current row.
+    let mut row0: Vec<(f32, f32)> = Vec::with_capacity(pattern.len());
+    for &(s, ref g) in bins.iter().flat_map(|b| b.of(tile)) {
+        let d = g.b - g.a;
+        let l2 = d.length_squared();
+        if l2 < 1e-12 {
+            continue;
+        }
+        let inv_l2 = 1.0 / l2;
+        let inv_l = inv_l2.sqrt();
+        let reach = g.wa.max(g.wb) + 0.5;
+        // Per pixel step along a row: u grows by d.x / l², the signed distance to the axis
+        // by −d.y / l; a sample covers the ribbon only where |distance| < `band`.
+        let (du_dx, dsd_dx) = (d.x * inv_l2, -d.y * inv_l);
+        let (du, dsd) = (Slope::new(du_dx), Slope::new(dsd_dx));
+        let band = reach + 1e-3;
+        // Pixel p covers [p, p + 1): only pixels within `reach` of the segment's box count.
+        let lo = g.a.min(g.b) - Vec2::splat(reach);
+        let hi = g.a.max(g.b) + Vec2::splat(reach);
+        let ry0 = (ffloor(lo.y - fy0).max(0.0)) as usize;
+        let ry1 = (ffloor(hi.y - fy0).min(th as f32 - 1.0)).max(-1.0) as isize;
+        for py in ry0 as isize..=ry1 {
+            let py = py as usize;
+            let yc = fy0 + py as f32;
+            // Along a row a sample's u and its signed distance to the axis are linear in the
+            // pixel index: u = u0 + x du, sd = sd0 + x dsd, the same expressions the coverage
+            // below evaluates. Each bound is then an interval of x, and the pixels of the row
+            // that can be covered are the integers in the union over the samples. The slack
+            // in u (relative to the magnitudes, which set the rounding) and in the distance
+            // keeps every pixel the exact test would accept.
+            row0.clear();
+            let (mut x_lo, mut x_hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for off in pattern {
+                let v0 = Vec2::new(fx0 + off.x - g.a.x, yc + off.y - g.a.y);
+                let u0 = v0.dot(d) * inv_l2;
+                let sd0 = (d.x * v0.y - d.y * v0.x) * inv_l;
+                row0.push((u0, sd0));
+                let su = 1e-4 * (1.0 + u0.abs() + tw as f32 * du_dx.abs());
+                let (ua, ub) = du.span(u0, -su, 1.0 + su);
+                let (sa, sb) = dsd.span(sd0, -band, band);
+                let (a, b) = (ua.max(sa), ub.min(sb));
+                if a <= b {
+                    x_lo = x_lo.min(a);
+                    x_hi = x_hi.max(b);
+                }
+            }
+            if x_lo > x_hi {
+                continue;
+            }
+            // ceil(x_lo) and floor(x_hi), a thousandth of a pixel wider.
+            let rx0 = (-ffloor(-(x_lo.max(-1.0) - 1e-3))).max(0.0);
+            let rx1 = ffloor(x_hi.min(tw as f32) + 1e-3).min(tw as f32 - 1.0);
+            if rx1 < rx0 {
+                continue;
+            }
+            for px in rx0 as usize..=rx1 as usize {
+                let x = px as f32;
+                let mut cov = 0.0f32;
+                let mut u_acc = 0.0f32;
+                let mut h_acc = 0.0f32;
+                let mut spread = 0.0f32;
+                for &(u0, sd0) in &row0 {
+                    let u = u0 + x * du_dx;
+                    if !(0.0..1.0).contains(&u) {
+                        continue;
+                    }
+                    let sd = sd0 + x * dsd_dx;
+                    let hw = g.wa + (g.wb - g.wa) * u;
+                    // A one pixel wide box filter across the ribbon, analytically.
+                    let lo = (sd - 0.5).max(-hw);
+                    let hi = (sd + 0.5).min(hw);
+                    let c = hi - lo;
+                    if c > 0.0 {
+                        let inv_hw = 1.0 / hw.max(1e-6);
+                        cov += c;
+                        u_acc += c * u;
+                        h_acc += c * (0.5 * (lo + hi) * inv_hw);
+                        spread += c * (0.5 * c * inv_hw);
+                    }
+                }
+                let cov_px = (cov * inv_s).min(1.0);
+                if cov_px < MIN_COVERAGE {
+                    continue;
+                }
+                let i = py * tw + px;
+                let u = u_acc / cov;
+                let depth = g.za + (g.zb - g.za) * u;
+                if let Some(hh) = &heads[i] {
+                    if depth > hh.cull {
+                        continue;
+                    }
+                }
+                // h: the centroid and extent of the covered part of the fiber; a thin hair is
+                // covered whole, and the physical model then averages over h (see `shade`).
+                let centroid = (h_acc / cov).clamp(-1.0, 1.0);
+                let h_half = (spread / cov).clamp(0.0, 1.0);
+                insert(
+                    &mut frags[i * k..(i + 1) * k],
+                    &mut count[i],
+                    &mut rem_trans[i],
+                    &mut rem_rep[i],
+                    Frag {
+                        depth,
+                        cov: cov_px,
+                        seg: s,
+                        u,
+                        h: centroid,
+                        h_half,
+                    },
+                );
+            }
+        }
+    }
+
+    if cancel.load(Ordering::Relaxed) {
+        return None;
+    }
+    gather_tile(
+        p, view, &frags, &count, &rem_trans, &rem_rep, &heads, k, cancel,
+    )
+}
+
+/// A rate of change per pixel along a row, with its reciprocal (or none when flat).
+#[derive(Clone, Copy)]
+pub(crate) struct Slope {
+    pub(crate) inv: Option<f32>,
+}
+
+impl Slope {
+    #[inline]
+    pub(crate) fn new(slope: f32) -> Slope {
+        Slope {
+            inv: (slope.abs() >= 1e-9).then(|| 1.0 / slope),
+        }
+    }
+
+    /// The x (pixels from the tile's left edge, as a real number) where `c0 + x·slope` lies
+    /// in `[lo, hi]`: an empty interval (start > end) when nowhere, all of ℝ when flat inside.
+    #[inline]
+    pub(crate) fn span(self, c0: f32, lo: f32, hi: f32) -> (f32, f32) {
+        match self.inv {
+            Some(inv) => {
+                let (t0, t1) = ((lo - c0) * inv, (hi - c0) * inv);
+                (t0.min(t1), t0.max(t1))
+            }
+            None if c0 >= lo && c0 <= hi => (f32::NEG_INFINITY, f32::INFINITY),
+            None => (f32::INFINITY, f32::NEG_INFINITY),
+        }
+    }
+}
+
+/// Composites a rasterized tile front to back into its shading inputs: the head and each
+/// visible hair fragment are located, lit and framed.
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+pub(crate) fn gather_tile(
+    p: &Prepared,
+    view: &View,
+    frags: &[Frag],
+    count: &[u8],
+    rem_trans: &[f32],
+    rem_rep: &[Frag],
+    heads: &[Option<HeadHit>],
+    k: usize,
+    cancel: &AtomicBool,
+) -> Option<TilePoints> {
+    let npx = count.len();
+    let nl = p.scene.lights.len();
+    // At most every kept fragment and each pixel's remainder is shaded; reserving that
+    // saves the copies of a growing vector.
+    let most = count.iter().map(|&c| c as usize).sum::<usize>() + npx;
+    let mut tp = TilePoints {
+        base: vec![PixelBase::default(); npx],
+        ends: vec![0; npx],
+        points: Vec::with_capacity(most),
+        lights: Vec::with_capacity(most * nl),
+        head_lights: Vec::new(),
+    };
+    for i in 0..npx {
+        // A tile takes milliseconds: a stale preview should not wait for it.
+        if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
+            return None;
+        }
+        let n = count[i] as usize;
+        if n > 0 {
+            let list = &frags[i * k..i * k + n];
+            let mut out = PixelBase {
+                depth: list[0].depth,
+                ..Default::default()
+            };
+            let mut trans = 1.0f32;
+            let rem = (rem_rep[i].seg != HEAD - 1).then(|| {
+                let mut f = rem_rep[i];
+                f.cov = 1.0 - rem_trans[i];
+                f
+            });
+            for f in list.iter().chain(rem.iter()) {
+                if trans < OPAQUE {
+                    break;
+                }
+                let weight = trans * f.cov;
+                if weight < MIN_WEIGHT {
+                    // Too faint to see: skip the shading, keep its coverage.
+                    trans *= 1.0 - f.cov;
+                    continue;
+                }
+                if f.seg == HEAD {
+                    let (Some(e), Some(hh)) = (&p.scene.head, &heads[i]) else {
+                        continue;
+                    };
+                    out.head_at = tp.head_lights.len() as u32;
+                    head_lights(p, e, hh.pos, weight, &mut tp.head_lights);
+                } else {
+                    let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
+                    let wo = (view.eye - pos).normalize_or(-view.fwd);
+                    let frame = fiber_frame(tan, wo);
+                    let radius = p.hair.radius_on(f.seg as usize, f.u);
+                    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
+                        let inc = l.incident(pos);
+                        let vis = match &p.scene.head {
+                            Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
+                            None => 1.0,
+                        };
+                        let n = if vis > 0.0 {
+                            dom.hair_count(pos + inc.wi * shared_corridor(radius, inc.wi, wo))
+                        } else {
+                            0.0
+                        };
+                        tp.lights.push(LightAt {
+                            wi_fiber: to_frame(&frame, inc.wi),
+                            irradiance: inc.irradiance * vis,
+                            n,
+                        });
+                    }
+                    tp.points.push(ShadePoint {
+                        ctx: ShadingContext {
+                            strand,
+                            t,
+                            root_uv: uv,
+                            position: pos,
+                        },
+                        wo_fiber: to_frame(&frame, wo),
+                        h: f.h,
+                        h_half: f.h_half,
+                        weight,
+                    });
+                }
+                trans *= 1.0 - f.cov;
+            }
+            out.alpha = (1.0 - trans).clamp(0.0, 1.0);
+            tp.base[i] = out;
+        }
+        tp.ends[i] = tp.points.len() as u32;
+    }
+    debug_assert_eq!(tp.lights.len(), tp.points.len() * nl);
+    Some(tp)
+}
+
+/// Per light, the unshadowed Lambertian radiance of the head at `pos` times `weight` and the
+/// hairs in front, appended to `out` (one entry per light).
+pub(crate) fn head_lights(
+    p: &Prepared,
+    e: &Ellipsoid,
+    pos: Vec3,
+    weight: f32,
+    out: &mut Vec<HeadLight>,
+) {
+    let n = ellipsoid_normal(e, pos);
+    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
+        let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
+        let c = n.dot(inc.wi);
+        out.push(if c <= 0.0 {
+            HeadLight {
+                radiance: Rgb::ZERO,
+                n: 0.0,
+            }
+        } else {
+            HeadLight {
+                radiance: p.scene.head_color
+                    * std::f32::consts::FRAC_1_PI
+                    * inc.irradiance
+                    * (c * weight),
+                n: dom.hair_count(pos),
+            }
+        });
+    }
+}
+
+/// Inserts a fragment into a pixel's depth-sorted list of K, merging the overflow (always the
+/// farthest) into the remainder: its transmittance product and its nearest fragment, which
+/// stands for it in shading (the front of the remainder is what shows through; a "most
+/// covering" choice lets one lit hair far behind light the whole remainder: sparkle).
+#[inline]
+pub(crate) fn insert(
+    slots: &mut [Frag],
+    count: &mut u8,
+    rem_trans: &mut f32,
+    rem_rep: &mut Frag,
+    f: Frag,
+) {
+    let k = slots.len();
+    let n = *count as usize;
+    let merge = |g: Frag, rem_trans: &mut f32, rem_rep: &mut Frag| {
+        *rem_trans *= 1.0 - g.cov;
+        if rem_rep.seg == HEAD - 1 || g.depth < rem_rep.depth {
+            *rem_rep = g;
+        }
+    };
+    if n == k {
+        let last = slots[k - 1];
+        if f.depth >= last.depth {
+            merge(f, rem_trans, rem_rep);
+            return;
+        }
+        merge(last, rem_trans, rem_rep);
+    }
+    let n_keep = n.min(k - 1);
+    let mut j = n_keep;
+    while j > 0 && slots[j - 1].depth > f.depth {
+        slots[j] = slots[j - 1];
+        j -= 1;
+    }
+    slots[j] = f;
+    *count = (n_keep + 1) as u8;
+}
+
+/// Compositing stops once the remaining transmittance falls below this.
+pub(crate) const OPAQUE: f32 = 1e-4;
+
+/// How far toward the light (scene units) the hairs in front of a visible point start: the
+/// camera ray that reached the point crossed no hair, and the ray to the light runs within a
+/// hair's width of it for `2r / sin α` (α the angle between them), so no hair stands there
+/// either. A deep opacity map knows nothing of the camera and counts hairs in that corridor,
+/// which shadowed the front of dense hair (shadow hiding, the opposition effect: 0.65 of the
+/// path tracer's direct light on a slab 40 hairs deep, 0.89 with the corridor). Capped at 100
+/// radii, where light and view nearly coincide.
+#[inline]
+pub(crate) fn shared_corridor(radius: f32, wi: Vec3, wo: Vec3) -> f32 {
+    let sin = wi.cross(wo).length();
+    (2.0 * radius / sin.max(0.02)).min(100.0 * radius)
+}
+
+/// The fiber frame of a hair point seen from `wo`: x along the tangent, z the view
+/// direction's part normal to it, y completing the right-handed frame.
+#[inline]
+pub(crate) fn fiber_frame(tangent: Vec3, wo: Vec3) -> [Vec3; 3] {
+    let x = tangent;
+    let z = (wo - x * wo.dot(x))
+        .try_normalize()
+        .unwrap_or_else(|| x.any_orthonormal_vector());
+    let y = z.cross(x);
+    [x, y, z]
+}
+
+/// `v` (world) in the frame `f`.
+#[inline]
+pub(crate) fn to_frame(f: &[Vec3; 3], v: Vec3) -> Vec3 {
+    Vec3::new(v.dot(f[0]), v.dot(f[1]), v.dot(f[2]))
+}
