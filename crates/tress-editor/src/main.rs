@@ -3,77 +3,48 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use clap::Parser;
+
 use tress_editor::{AppOptions, EditorApp, EditorState};
 
-const USAGE: &str = "usage: tress-editor [--tidy] [GRAPH.json]
-       tress-editor --screenshot OUT.png [--size WxH] [--tidy] GRAPH.json
-  --tidy   lay the nodes out again after opening (an undoable edit)";
-
-#[derive(Debug)]
+/// The editor's command line (`--help` and `--version` print to stdout and exit 0; a bad
+/// argument is one message on stderr and exit 2, like the `tress` CLI).
+#[derive(Debug, Parser)]
+#[command(
+    name = "tress-editor",
+    version,
+    about = "The tress node-graph editor for hair materials"
+)]
 struct Args {
+    /// The material graph to open (JSON); none: a new document.
     graph: Option<PathBuf>,
+    /// Draw the window once into this PNG and exit (needs GRAPH).
+    #[arg(long, value_name = "OUT.png", requires = "graph")]
     screenshot: Option<PathBuf>,
+    /// The window size, WxH pixels, each side 320..8192.
+    #[arg(long, value_name = "WxH", default_value = "1280x800", value_parser = parse_size)]
     size: [f32; 2],
+    /// Lay the nodes out again after opening (an undoable edit).
+    #[arg(long)]
     tidy: bool,
 }
 
-fn parse_args(mut it: impl Iterator<Item = String>) -> Result<Args, String> {
-    let mut a = Args {
-        graph: None,
-        screenshot: None,
-        size: [1280.0, 800.0],
-        tidy: false,
-    };
-    while let Some(arg) = it.next() {
-        match arg.as_str() {
-            "-h" | "--help" => return Err(USAGE.into()),
-            "--screenshot" => {
-                let v = it.next().ok_or("--screenshot needs an output PNG path")?;
-                a.screenshot = Some(PathBuf::from(v));
-            }
-            "--tidy" => a.tidy = true,
-            "--size" => {
-                let v = it.next().ok_or("--size needs WxH, e.g. 1280x800")?;
-                a.size = parse_size(&v)?;
-            }
-            s if s.starts_with('-') => return Err(format!("unknown option `{s}`\n{USAGE}")),
-            s => {
-                if a.graph.is_some() {
-                    return Err(format!("more than one graph given (`{s}`)\n{USAGE}"));
-                }
-                a.graph = Some(PathBuf::from(s));
-            }
-        }
-    }
-    if a.screenshot.is_some() && a.graph.is_none() {
-        return Err(format!("--screenshot needs a GRAPH.json\n{USAGE}"));
-    }
-    Ok(a)
-}
-
+/// `--size WxH` (clap names the flag and the value in front of the reason).
 fn parse_size(v: &str) -> Result<[f32; 2], String> {
     let (w, h) = v
         .split_once(['x', 'X'])
-        .ok_or_else(|| format!("--size `{v}`: expected WxH, e.g. 1280x800"))?;
+        .ok_or("expected WxH, e.g. 1280x800")?;
     let p = |s: &str| -> Result<f32, String> {
         match s.trim().parse::<u32>() {
             Ok(n) if (320..=8192).contains(&n) => Ok(n as f32),
-            _ => Err(format!(
-                "--size `{v}`: each side must be a whole number in 320..8192"
-            )),
+            _ => Err("each side must be a whole number in 320..8192".into()),
         }
     };
     Ok([p(w)?, p(h)?])
 }
 
 fn main() -> ExitCode {
-    let args = match parse_args(std::env::args().skip(1)) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("tress-editor: {e}");
-            return ExitCode::from(2);
-        }
-    };
+    let args = Args::parse();
     let mut opts = AppOptions::default();
     if args.screenshot.is_some() {
         // A screenshot run must be reproducible: no config, no recovery prompt.
@@ -145,9 +116,10 @@ impl eframe::App for Shell {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::error::ErrorKind;
 
-    fn args(v: &[&str]) -> Result<Args, String> {
-        parse_args(v.iter().map(|s| s.to_string()))
+    fn args(v: &[&str]) -> Result<Args, clap::Error> {
+        Args::try_parse_from(std::iter::once("tress-editor").chain(v.iter().copied()))
     }
 
     #[test]
@@ -156,22 +128,30 @@ mod tests {
         assert_eq!(a.screenshot, Some(PathBuf::from("o.png")));
         assert_eq!(a.size, [1024.0, 640.0]);
         assert_eq!(a.graph, Some(PathBuf::from("g.json")));
+        let d = args(&[]).unwrap();
+        assert_eq!((d.graph, d.size, d.tidy), (None, [1280.0, 800.0], false));
     }
 
     #[test]
     fn bad_arguments_are_refused_with_a_reason() {
-        assert!(args(&["--screenshot", "o.png"])
-            .unwrap_err()
-            .contains("needs a GRAPH"));
-        assert!(args(&["--size", "12x"]).unwrap_err().contains("--size"));
-        assert!(args(&["--size", "100x100"])
-            .unwrap_err()
-            .contains("320..8192"));
-        assert!(args(&["--frobnicate"])
-            .unwrap_err()
-            .contains("unknown option"));
-        assert!(args(&["a.json", "b.json"])
-            .unwrap_err()
-            .contains("more than one"));
+        let kind = |v: &[&str]| args(v).unwrap_err().kind();
+        assert_eq!(
+            kind(&["--screenshot", "o.png"]),
+            ErrorKind::MissingRequiredArgument
+        );
+        let e = args(&["--size", "12x"]).unwrap_err().to_string();
+        assert!(e.contains("--size") && e.contains("12x"), "{e}");
+        let e = args(&["--size", "100x100"]).unwrap_err().to_string();
+        assert!(e.contains("320..8192"), "{e}");
+        assert_eq!(kind(&["--frobnicate"]), ErrorKind::UnknownArgument);
+        assert_eq!(kind(&["a.json", "b.json"]), ErrorKind::UnknownArgument);
+        assert_eq!(kind(&["--help"]), ErrorKind::DisplayHelp);
+        assert_eq!(kind(&["--version"]), ErrorKind::DisplayVersion);
+    }
+
+    #[test]
+    fn the_command_line_is_well_formed() {
+        use clap::CommandFactory;
+        Args::command().debug_assert();
     }
 }
