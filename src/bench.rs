@@ -22,26 +22,11 @@ pub enum BenchKind {
     Final,
 }
 
-/// pbrt-v3's `HairBSDF::f()` on this machine (shared/reference/README.md), for the ratio target.
-const PBRT_F_NS: f64 = 270.0;
-
-/// Deterministic random unit direction pairs.
-fn direction_pairs(n: usize) -> Vec<(Vec3, Vec3)> {
-    let mut s = 0x2545_f491u32;
-    let mut next = || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-    };
-    (0..n)
-        .map(|_| {
-            let a = Vec3::new(next(), next(), next()).normalize_or(Vec3::Y);
-            let b = Vec3::new(next(), next(), next()).normalize_or(Vec3::Z);
-            (a, b)
-        })
-        .collect()
-}
+/// pbrt-v3's `HairBSDF::f()`, which this bench does not run: the documented measurement of it
+/// side by side with tress's evals on the 2-core AMD EPYC the targets were set on.
+const PBRT_F_MEASURED: &str =
+    "pbrt-v3 f() was measured side by side on a 2-core AMD EPYC at 317-373 ns, 8.3x the afc \
+     eval and 3.3x the physical eval there (not measured by this run)";
 
 /// One timed function of direction pairs and a strand index.
 type Timed<'a> = Box<dyn FnMut(Vec3, Vec3, u32) -> f32 + 'a>;
@@ -94,7 +79,7 @@ pub fn run(kind: BenchKind) -> CliResult<String> {
 }
 
 fn shading() -> String {
-    let pairs = direction_pairs(20_000);
+    let pairs = tress_shading::hash::direction_pairs(20_000, 1);
     let afc = PreparedAfc::new(&AfcParams::default());
     let physical = PhysicalHair::new(&PhysicalParams::default(), 0.3);
     let cache = TableCache::new();
@@ -122,10 +107,13 @@ fn shading() -> String {
         "shading, single thread, {} direction pairs, median of 31 interleaved batches",
         pairs.len()
     );
-    let _ = writeln!(out, "  physical eval        {t_phys:8.1} ns   (target ≤ 150 ns; pbrt f() ≈ {PBRT_F_NS} ns here)");
     let _ = writeln!(
         out,
-        "  afc eval             {t_afc:8.1} ns   (target ≤ 55 ns = pbrt/5)"
+        "  physical eval        {t_phys:8.1} ns   (target ≤ 150 ns)"
+    );
+    let _ = writeln!(
+        out,
+        "  afc eval             {t_afc:8.1} ns   (target ≤ 55 ns)"
     );
     let _ = writeln!(
         out,
@@ -140,11 +128,6 @@ fn shading() -> String {
     let _ = writeln!(out, "  ratio physical/afc   {:8.2}", t_phys / t_afc);
     let _ = writeln!(
         out,
-        "  ratio pbrt/afc       {:8.2}   (target ≥ 5)",
-        PBRT_F_NS / t_afc
-    );
-    let _ = writeln!(
-        out,
         "  ratio dual/afc       {:8.2}   (target ≤ 2.5; n = 0.5: {:.2})",
         t_dual / t_afc,
         t_half / t_afc
@@ -155,5 +138,6 @@ fn shading() -> String {
         t_dual_pp / t_afc,
         t_half_pp / t_afc
     );
+    let _ = writeln!(out, "  {PBRT_F_MEASURED}");
     out
 }

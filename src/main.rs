@@ -113,6 +113,11 @@ fn run(cli: Cli) -> CliResult<Option<String>> {
 }
 
 fn main() -> ExitCode {
+    // tress-cpu's start-up guard refused an unfit CPU before main ran; calling it here also
+    // links the guard into the binary.
+    if !tress_cpu::supported() {
+        return ExitCode::from(1);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(out) => {

@@ -21,7 +21,9 @@ fn main() {
     let graph = std::env::args()
         .nth(1)
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("graphs/brunette.json"));
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../graphs/brunette.json")
+        });
     let state = EditorState::open(&graph).unwrap_or_else(|e| {
         eprintln!("{e}");
         std::process::exit(2)
@@ -79,7 +81,11 @@ fn main() {
     };
     let restyle = |k: usize| {
         let mut t = settings.clone();
-        t.style = ["wavy", "curly", "straight"][k % 3].into();
+        t.style = [
+            tress_hair::Style::Wavy,
+            tress_hair::Style::Curly,
+            tress_hair::Style::Straight,
+        ][k % 3];
         t
     };
     let changes: [(&str, &dyn Fn(usize) -> PreviewSettings); 3] = [

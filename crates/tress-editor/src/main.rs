@@ -44,6 +44,11 @@ fn parse_size(v: &str) -> Result<[f32; 2], String> {
 }
 
 fn main() -> ExitCode {
+    // tress-cpu's start-up guard refused an unfit CPU before main ran; calling it here also
+    // links the guard into the binary.
+    if !tress_cpu::supported() {
+        return ExitCode::from(1);
+    }
     let args = Args::parse();
     let mut opts = AppOptions::default();
     if args.screenshot.is_some() {

@@ -190,7 +190,10 @@ pub fn material_of(doc: &Document, base_dir: &std::path::Path) -> Result<Materia
     })
 }
 
-fn material_key(doc: &Document) -> String {
+/// What decides a document's look, as a string to compare: the document without its editor
+/// state (positions, view) and its name. The preview and the plot workers both key on it, so
+/// moving a node or renaming the material re-renders neither.
+pub(crate) fn material_key(doc: &Document) -> String {
     let mut d = doc.clone();
     d.editor = serde_json::Value::Null;
     d.name.clear();

@@ -13,10 +13,8 @@ use std::time::Instant;
 use tress_graph::Document;
 use tress_shading::Rgb;
 
-/// The hair styles offered by the hair preset picker.
-pub const STYLES: [&str; 3] = ["straight", "wavy", "curly"];
-/// The light presets of tress-render.
-pub const LIGHT_PRESETS: [&str; 5] = ["key", "rim", "back", "three_point", "studio"];
+/// The light presets the preview offers: tress-render's own list.
+pub use tress_render::LIGHT_PRESETS;
 /// The AOVs the viewer can show: beauty and the per-lobe parts that add up to it.
 pub const AOVS: [&str; 7] = ["beauty", "r", "tt", "trt", "glint", "back", "forward"];
 /// The lobe parts, in the order of [`PreviewFrame::lobes`].
@@ -27,8 +25,8 @@ pub const LOBES: [&str; 6] = ["r", "tt", "trt", "glint", "back", "forward"];
 pub struct PreviewSettings {
     /// One of [`LIGHT_PRESETS`].
     pub light_preset: String,
-    /// One of [`STYLES`].
-    pub style: String,
+    /// The preview groom's style (the picker offers every `tress_hair::Style`).
+    pub style: tress_hair::Style,
     /// Strands in the preview groom.
     pub strands: usize,
     /// Camera-and-lights orbit around the head, degrees (150 looks at the hair, 0 at the face).
@@ -41,7 +39,7 @@ impl Default for PreviewSettings {
     fn default() -> Self {
         PreviewSettings {
             light_preset: "three_point".into(),
-            style: "straight".into(),
+            style: tress_hair::Style::Straight,
             strands: 10_000,
             orbit_deg: 150.0,
             size: 256,
@@ -195,7 +193,7 @@ impl Drop for PreviewWorker {
 type Wake = Arc<dyn Fn() + Send + Sync>;
 
 fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResult>>>, wake: Wake) {
-    let mut grooms: HashMap<(String, usize), Arc<crate::render_glue::PreviewHair>> = HashMap::new();
+    let mut grooms: HashMap<(tress_hair::Style, usize), Arc<crate::render_glue::PreviewHair>> = HashMap::new();
     // Shadow maps and hair preparation survive edits that keep the hair and lights.
     let mut session = tress_render::PreviewSession::new();
     while let Ok(mut req) = rx.recv() {
@@ -212,7 +210,7 @@ fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResul
             }
             wake();
         };
-        let key = (req.settings.style.clone(), req.settings.strands);
+        let key = (req.settings.style, req.settings.strands);
         let groom = grooms
             .entry(key)
             .or_insert_with(|| Arc::new(crate::render_glue::PreviewHair::new(&req.settings)))

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::Ordering;
 
-use tress_hair::{Groom, GroomParams, HairShape, Style};
+use tress_hair::{Groom, GroomParams, HairShape};
 use tress_render::{Aovs, PreviewSession, RenderSettings, Scene};
 
 use crate::preview::{PreviewFrame, PreviewRequest, PreviewSettings};
@@ -11,14 +11,9 @@ use crate::preview::{PreviewFrame, PreviewRequest, PreviewSettings};
 /// The preview groom for the hair pickers: a head with the chosen style and strand count,
 /// 16 segments per strand (the renderer's preview budget).
 pub fn groom(s: &PreviewSettings) -> Groom {
-    let style = match s.style.as_str() {
-        "straight" => Style::Straight,
-        "curly" => Style::Curly,
-        _ => Style::Wavy,
-    };
     let p = GroomParams {
         shape: HairShape::Head,
-        style,
+        style: s.style,
         strands: s.strands,
         points_per_strand: 17,
         ..GroomParams::default()

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::SystemTime;
+use tress_shading::num::fast_floor;
 
 /// How texture coordinates outside [0, 1] are folded back.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,17 +59,6 @@ pub struct Texture {
     pub height: usize,
     /// Texels, row-major from the top row.
     pub texels: Vec<Vec3>,
-}
-
-/// floor without a libm call; texture coordinates stay far below 2³¹ texels.
-#[inline(always)]
-fn floor(x: f32) -> f32 {
-    let t = (x as i32) as f32;
-    if t > x {
-        t - 1.0
-    } else {
-        t
-    }
 }
 
 /// The sRGB electro-optical transfer function (encoded value → linear).
@@ -155,7 +145,7 @@ impl Texture {
         let x = u * self.width as f32 - 0.5;
         let y = (1.0 - v) * self.height as f32 - 0.5;
         // NaN coordinates fall to texel 0 (casts saturate) instead of reading garbage.
-        let (x0, y0) = (floor(x), floor(y));
+        let (x0, y0) = (fast_floor(x), fast_floor(y));
         let (fx, fy) = (x - x0, y - y0);
         let (fx, fy) = (fx.clamp(0.0, 1.0), fy.clamp(0.0, 1.0));
         let (xi, yi) = (x0 as i64, y0 as i64);

@@ -117,7 +117,7 @@ pub enum HairShape {
 }
 
 /// The strand shape along its length.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Style {
     /// No systematic displacement.
@@ -143,6 +143,9 @@ impl HairShape {
 }
 
 impl Style {
+    /// Every style, in the order pickers offer them.
+    pub const ALL: [Style; 3] = [Style::Straight, Style::Wavy, Style::Curly];
+
     /// The lowercase name used on the command line and in JSON.
     pub fn name(self) -> &'static str {
         match self {

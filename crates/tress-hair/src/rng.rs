@@ -2,17 +2,11 @@
 //! so a strand's shape never depends on generation order or thread count.
 
 use glam::Vec3;
+// SplitMix64's finalizer, the same one the per-strand random numbers of shading use.
+use tress_shading::hash::mix64;
 
 /// A SplitMix64 random stream.
 pub(crate) struct Rng(u64);
-
-/// SplitMix64's finalizer: spreads the bits of `z` over the whole word.
-pub(crate) fn mix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
 
 impl Rng {
     /// The stream for `seed` and `stream` (e.g. a strand index).

@@ -1,4 +1,4 @@
-//! Renders a procedural head groom to PNG files in /tmp, for looking at and timing.
+//! Renders a procedural head groom to PNG files in the OS temp dir, for looking at and timing.
 //! `cargo run --release -p tress-render --example demo -- [strands] [segments] [size] [samples] [preset]`
 
 use std::sync::atomic::AtomicBool;

@@ -6,11 +6,12 @@
 //! whatever the thread count or scheduling, and no atomics contend in the hot loop.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use tress_shading::num::fast_floor;
 
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 
-use crate::geom::{ffloor, strand_drawn, Hair};
+use crate::geom::{strand_drawn, Hair};
 use crate::scene::{Light, LightKind};
 
 /// Fixed-point scale of splatted hair counts (1/65536 of a hair).
@@ -162,7 +163,7 @@ impl DeepOpacityMap {
             |c, zmin| {
                 for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
                     walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
-                        let (x, y) = (ffloor(uv.x) as isize, ffloor(uv.y) as isize);
+                        let (x, y) = (fast_floor(uv.x) as isize, fast_floor(uv.y) as isize);
                         if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
                             let t = &mut zmin[y as usize * res + x as usize];
                             *t = (*t).min(z.max(0.0).to_bits());
@@ -447,7 +448,7 @@ fn blur_layers(src: &[f32], res: usize, layers: usize) -> Vec<f32> {
 #[inline]
 fn bilinear(uv: Vec2) -> (isize, isize, [f32; 4]) {
     let p = uv - Vec2::splat(0.5);
-    let (x0, y0) = (ffloor(p.x), ffloor(p.y));
+    let (x0, y0) = (fast_floor(p.x), fast_floor(p.y));
     let (fx, fy) = (p.x - x0, p.y - y0);
     (
         x0 as isize,

@@ -165,18 +165,6 @@ pub(crate) fn head_visibility(e: &Ellipsoid, p: Vec3, wi: Vec3, dist: f32) -> f3
     crate::scene::smoothstep(0.97, 1.03, m)
 }
 
-/// `x.floor()` without the libm call the x86-64 baseline makes for it (no SSE4.1 `roundss`);
-/// exact for |x| < 2³¹.
-#[inline(always)]
-pub(crate) fn ffloor(x: f32) -> f32 {
-    let t = x as i32 as f32;
-    if t > x {
-        t - 1.0
-    } else {
-        t
-    }
-}
-
 /// Whether `strand` is among the one in `stride` that a coarse preview level and its shadow
 /// maps draw (picked by a well-mixed hash, so no pattern of the groom's order shows); every
 /// strand for a stride of 1.

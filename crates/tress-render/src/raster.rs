@@ -5,12 +5,13 @@
 
 use crate::tile::{HeadLight, LightAt, PixelBase, Prepared, Quality, ShadePoint, TilePoints};
 use std::sync::atomic::{AtomicBool, Ordering};
+use tress_shading::num::fast_floor;
 
 use glam::{Vec2, Vec3};
 use tress_shading::Rgb;
 
 use crate::ext::{Ellipsoid, ShadingContext};
-use crate::geom::{ellipsoid_normal, ffloor, head_visibility, ray_ellipsoid};
+use crate::geom::{ellipsoid_normal, head_visibility, ray_ellipsoid};
 use crate::scene::Scene;
 
 /// Segment id marking the head occluder's fragment.
@@ -260,8 +261,8 @@ pub(crate) fn render_tile(
         // Pixel p covers [p, p + 1): only pixels within `reach` of the segment's box count.
         let lo = g.a.min(g.b) - Vec2::splat(reach);
         let hi = g.a.max(g.b) + Vec2::splat(reach);
-        let ry0 = (ffloor(lo.y - fy0).max(0.0)) as usize;
-        let ry1 = (ffloor(hi.y - fy0).min(th as f32 - 1.0)).max(-1.0) as isize;
+        let ry0 = (fast_floor(lo.y - fy0).max(0.0)) as usize;
+        let ry1 = (fast_floor(hi.y - fy0).min(th as f32 - 1.0)).max(-1.0) as isize;
         for py in ry0 as isize..=ry1 {
             let py = py as usize;
             let yc = fy0 + py as f32;
@@ -291,8 +292,8 @@ pub(crate) fn render_tile(
                 continue;
             }
             // ceil(x_lo) and floor(x_hi), a thousandth of a pixel wider.
-            let rx0 = (-ffloor(-(x_lo.max(-1.0) - 1e-3))).max(0.0);
-            let rx1 = ffloor(x_hi.min(tw as f32) + 1e-3).min(tw as f32 - 1.0);
+            let rx0 = (-fast_floor(-(x_lo.max(-1.0) - 1e-3))).max(0.0);
+            let rx1 = fast_floor(x_hi.min(tw as f32) + 1e-3).min(tw as f32 - 1.0);
             if rx1 < rx0 {
                 continue;
             }

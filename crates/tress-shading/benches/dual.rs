@@ -1,27 +1,12 @@
 //! Criterion benchmarks of dual scattering (single thread): table build, DualAfc::new on a
 //! cache hit, and evaluation per light against the single-scattering AFC evaluation.
 use criterion::{criterion_group, criterion_main, Criterion};
-use glam::Vec3;
 use std::hint::black_box;
 use tress_shading::afc::{AfcParams, PreparedAfc};
 use tress_shading::dual::{DualAfc, LobeTables, MultipleParams, PhysicalTables, TableCache};
 use tress_shading::frame::DirAngles;
+use tress_shading::hash::direction_pairs;
 use tress_shading::physical::PhysicalParams;
-
-fn dirs() -> Vec<(Vec3, Vec3)> {
-    let mut s = 1u32;
-    let mut next = || {
-        s = s.wrapping_mul(1664525).wrapping_add(1013904223);
-        (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-    };
-    (0..256)
-        .map(|_| {
-            let a = Vec3::new(next(), next(), next()).normalize();
-            let b = Vec3::new(next(), next(), next()).normalize();
-            (a, b)
-        })
-        .collect()
-}
 
 fn bench_dual(c: &mut Criterion) {
     let p = AfcParams::default();
@@ -41,7 +26,7 @@ fn bench_dual(c: &mut Criterion) {
             black_box(DualAfc::new(black_box(&q), &m, &cache))
         })
     });
-    let d = dirs();
+    let d = direction_pairs(256, 1);
     let single = PreparedAfc::new(&p);
     c.bench_function("afc_eval_single", |b| {
         let mut i = 0usize;

@@ -1,27 +1,12 @@
 //! Criterion benchmark of the physical model's evaluation (single thread).
 use criterion::{criterion_group, criterion_main, Criterion};
-use glam::Vec3;
 use std::hint::black_box;
+use tress_shading::hash::direction_pairs;
 use tress_shading::physical::{PhysicalHair, PhysicalParams};
 
 /// 256 pairs of random unit directions (a fixed LCG, so every run times the same inputs).
-fn dirs() -> Vec<(Vec3, Vec3)> {
-    let mut s = 1u32;
-    let mut next = || {
-        s = s.wrapping_mul(1664525).wrapping_add(1013904223);
-        (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-    };
-    (0..256)
-        .map(|_| {
-            let a = Vec3::new(next(), next(), next()).normalize();
-            let b = Vec3::new(next(), next(), next()).normalize();
-            (a, b)
-        })
-        .collect()
-}
-
 fn bench_physical(c: &mut Criterion) {
-    let d = dirs();
+    let d = direction_pairs(256, 1);
     // Default brown hair (α = 2°, every lobe's M_p on its own branch) at a few offsets h.
     let hairs: Vec<PhysicalHair> = [-0.7f32, -0.2, 0.3, 0.8]
         .iter()

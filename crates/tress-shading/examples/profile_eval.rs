@@ -2,7 +2,6 @@
 //! `cargo run --release -p tress-shading --example profile_eval -- afc|physical|dual0|dual3|dual05|terms|angles|empty [N]`
 //! (environment: `FTZ=1` flushes subnormals, `TAB=1` tabulates the dual terms).
 
-use glam::Vec3;
 use std::hint::black_box;
 use tress_shading::afc::{AfcParams, PreparedAfc};
 use tress_shading::dual::{DualAfc, MultipleParams, TableCache};
@@ -15,20 +14,7 @@ fn main() {
         .next()
         .and_then(|a| a.parse().ok())
         .unwrap_or(1_000_000);
-    let mut s = 0x2545_f491u32;
-    let mut next = || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        (s >> 8) as f32 / (1u32 << 24) as f32 * 2.0 - 1.0
-    };
-    let pairs: Vec<(Vec3, Vec3)> = (0..4096)
-        .map(|_| {
-            let a = Vec3::new(next(), next(), next()).normalize_or(Vec3::Y);
-            let b = Vec3::new(next(), next(), next()).normalize_or(Vec3::Z);
-            (a, b)
-        })
-        .collect();
+    let pairs = tress_shading::hash::direction_pairs(4096, 1);
     let afc = PreparedAfc::new(&AfcParams::default());
     let phys = PhysicalHair::new(&PhysicalParams::default(), 0.3);
     let cache = TableCache::new();

@@ -19,6 +19,7 @@ pub mod frame;
 pub mod hash;
 mod lanes;
 pub mod material;
+pub mod num;
 pub mod physical;
 mod simd;
 

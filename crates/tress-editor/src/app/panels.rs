@@ -243,14 +243,10 @@ impl EditorApp {
                 ui.label("Hair");
                 ui.horizontal(|ui| {
                     egui::ComboBox::from_id_salt("hair-style")
-                        .selected_text(self.preview_settings.style.as_str())
+                        .selected_text(self.preview_settings.style.name())
                         .show_ui(ui, |ui| {
-                            for s in preview::STYLES {
-                                ui.selectable_value(
-                                    &mut self.preview_settings.style,
-                                    s.to_string(),
-                                    s,
-                                );
+                            for s in tress_hair::Style::ALL {
+                                ui.selectable_value(&mut self.preview_settings.style, s, s.name());
                             }
                         });
                     egui::ComboBox::from_id_salt("hair-strands")

@@ -6,7 +6,7 @@ use std::path::Path;
 use egui::TextureOptions;
 
 use super::{set_tex, CompareMode, EditorApp};
-use crate::plots::{PlotRequest, PlotSlot, PlotWorker};
+use crate::plots::{material_key, PlotRequest, PlotSlot, PlotWorker};
 use crate::preview::{self, PreviewFrame, PreviewResult, PreviewWorker};
 
 impl EditorApp {
@@ -27,14 +27,12 @@ impl EditorApp {
         }
     }
 
-    pub(super) fn material_key(&self) -> String {
-        let mut d = self.state.doc.clone();
-        d.editor = serde_json::Value::Null;
-        d.to_json_pretty()
-    }
-
     pub(super) fn feed_workers(&mut self) {
-        let key = format!("{}|{:?}", self.material_key(), self.preview_settings);
+        let key = format!(
+            "{}|{:?}",
+            material_key(&self.state.doc),
+            self.preview_settings
+        );
         if let Some(p) = &mut self.preview {
             if self.preview_key.as_ref() != Some(&key) {
                 p.request(
@@ -64,7 +62,7 @@ impl EditorApp {
         if let Some(w) = &self.plots {
             let pkey = format!(
                 "{}|{}|{:?}",
-                self.material_key(),
+                material_key(&self.state.doc),
                 self.view.theta_i_deg,
                 physical_doc.as_ref().map(|d| &d.1)
             );

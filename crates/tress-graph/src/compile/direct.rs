@@ -6,13 +6,13 @@
 
 use super::patch::Patch;
 use super::program::{
-    fast_floor, hsv_to_rgb, keyed_random, lerp, operands, put, rgb_to_hsv, run, splat, MathOp, Op,
-    R,
+    hsv_to_rgb, keyed_random, lerp, operands, put, rgb_to_hsv, run, splat, MathOp, Op, R,
 };
 use super::{ShadingContext, GLINT_ANGLE_STEP_DEG};
 use crate::texture::Texture;
 use glam::Vec3A;
 use std::sync::Arc;
+use tress_shading::num::fast_floor;
 
 /// One instruction of the scratch program.
 #[derive(Clone, Debug, PartialEq)]

@@ -6,6 +6,7 @@ use crate::texture::{Texture, Wrap};
 use glam::{Vec3, Vec3A};
 use std::sync::Arc;
 use tress_shading::hash::mix64;
+use tress_shading::num::fast_floor;
 use tress_shading::physical::{sigma_a_from_concentration, sigma_a_from_reflectance};
 
 pub(super) const STREAM_STRAND_RANDOM: u32 = 0x5752;
@@ -150,17 +151,6 @@ pub(super) enum Op {
 pub(super) fn lerp(a: Vec3A, b: Vec3A, s: Vec3A) -> Vec3A {
     // a(1 − s) + b s gives a and b exactly at s = 0 and 1.
     a * (Vec3A::ONE - s) + b * s
-}
-
-/// floor without a libm call (x86-64's baseline has no SSE4.1 `roundss`); exact for |x| < 2³¹.
-#[inline(always)]
-pub(super) fn fast_floor(x: f32) -> f32 {
-    let t = (x as i32) as f32;
-    if t > x {
-        t - 1.0
-    } else {
-        t
-    }
 }
 
 /// The strand-independent part of [`unit_random`]'s key, fixed per op at compile time:
