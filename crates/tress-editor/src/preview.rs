@@ -193,7 +193,8 @@ impl Drop for PreviewWorker {
 type Wake = Arc<dyn Fn() + Send + Sync>;
 
 fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResult>>>, wake: Wake) {
-    let mut grooms: HashMap<(tress_hair::Style, usize), Arc<crate::render_glue::PreviewHair>> = HashMap::new();
+    let mut grooms: HashMap<(tress_hair::Style, usize), Arc<crate::render_glue::PreviewHair>> =
+        HashMap::new();
     // Shadow maps and hair preparation survive edits that keep the hair and lights.
     let mut session = tress_render::PreviewSession::new();
     while let Ok(mut req) = rx.recv() {

@@ -55,7 +55,8 @@ pub struct Glints {
     pub color: Option<Rgb>,
     /// Glint intensity I_G relative to TRT.
     pub intensity: f32,
-    /// Azimuthal width γ_G of each glint (degrees, ≥ 0): small widths give sharp, frequent-looking glints.
+    /// Azimuthal width γ_G of each glint (degrees, ≥ 0): the seed's control of how often glints
+    /// appear; a larger width makes them more frequent, a smaller one sharper and rarer.
     pub azimuthal_width: f32,
     /// Smallest per-strand glint half angle G (degrees).
     pub angle_min: f32,

@@ -21,7 +21,7 @@ use glam::{Vec3, Vec3A};
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::atomic::Ordering;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{AfcMaterial, MultipleParams};
 use tress_shading::energy::Normalization;
@@ -598,7 +598,7 @@ impl<'a, 'd> Compiler<'a, 'd> {
         let plan = |keep: fn(bool) -> bool| {
             Plan::select(&self.ops, &self.op_per_point, &self.patches, afc, keep)
         };
-        let (full, strand, point) = (plan(|_| true), plan(|pp| !pp), plan(|pp| pp));
+        let full = plan(|_| true);
         // The scratch program runs `dops`; `direct` holds its patches only.
         let mut direct = Plan {
             ops: Vec::new(),
@@ -633,8 +633,8 @@ impl<'a, 'd> Compiler<'a, 'd> {
             template: m,
             ops: self.ops,
             full,
-            strand,
-            point,
+            op_per_point: self.op_per_point,
+            split: OnceLock::new(),
             direct,
             dops,
             fast,

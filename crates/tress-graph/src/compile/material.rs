@@ -9,7 +9,7 @@ use crate::texture::Texture;
 use glam::{Vec3, Vec3A};
 use std::fmt::Write as _;
 use std::sync::atomic::AtomicU64;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::AfcMaterial;
 use tress_shading::material::Material;
@@ -281,10 +281,13 @@ pub struct CompiledMaterial {
     pub(super) patches: Vec<Patch>,
     /// The whole program, lowered for the template's kind.
     pub(super) full: Plan,
-    /// The part of the program that is fixed per strand.
-    pub(super) strand: Plan,
-    /// The part that varies along the strand.
-    pub(super) point: Plan,
+    /// Per op of `ops`: whether it reads a per-point value (else it is fixed per strand).
+    pub(super) op_per_point: Vec<bool>,
+    /// The program's per-strand and per-point parts, for [`CompiledMaterial::strand_values`]
+    /// and [`CompiledMaterial::material_at_with`]. Built on first use: the renderer runs the
+    /// scratch program, which is as fast as the split (docs/ARCHITECTURE.md, tress-graph), so
+    /// a material carries these two copies of its program only when something asks for them.
+    pub(super) split: OnceLock<Box<(Plan, Plan)>>,
     /// The whole program for a [`MaterialScratch`]: with linked coupling the single-set
     /// patches also write the multiple set (the scratch's material is never re-copied).
     pub(super) direct: Plan,
@@ -388,7 +391,7 @@ impl CompiledMaterial {
             macro_rules! run_strand {
                 ($n:literal) => {
                     if let Ok(r) = <&mut [Vec3A; $n]>::try_from(&mut regs[..]) {
-                        self.eval_into(&self.strand, ctx, r, &mut material);
+                        self.eval_into(&self.split_plans().0, ctx, r, &mut material);
                     }
                 };
             }
@@ -425,7 +428,18 @@ impl CompiledMaterial {
 
     #[inline(never)]
     pub(super) fn point_onto(&self, strand: &StrandValues, ctx: &ShadingContext, m: &mut Material) {
-        self.eval(&self.point, &strand.regs, ctx, m);
+        self.eval(&self.split_plans().1, &strand.regs, ctx, m);
+    }
+
+    /// The per-strand and the per-point part of the program (built once, on first use).
+    fn split_plans(&self) -> &(Plan, Plan) {
+        self.split.get_or_init(|| {
+            let afc = matches!(self.template, Material::Afc(_));
+            let part = |keep: fn(bool) -> bool| {
+                Plan::select(&self.ops, &self.op_per_point, &self.patches, afc, keep)
+            };
+            Box::new((part(|pp| !pp), part(|pp| pp)))
+        })
     }
 
     /// Runs `plan` on a stack copy of `start` (registers, `init.len()` of them) into `m`.

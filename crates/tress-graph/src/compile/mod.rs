@@ -21,6 +21,11 @@
 //! call [`CompiledMaterial::strand_values`] once per strand and
 //! [`CompiledMaterial::material_at_with`] per point (bit-identical to `material_at`, which
 //! stays the simple entry point); the values must come from the same compiled material.
+//! Nothing in tress shades that way: the renderer's scratch path runs the whole program as
+//! fast (3 M evaluations of the benchmark's ten-map graph, 16 points a strand: scratch
+//! 0.25–0.30 s, split 0.27–0.31 s, `material_at` 0.36 s), so the split does not earn two
+//! eager copies of every program. Its two parts are built on first use instead, and only
+//! the benches, the profiling example and the tests that hold it bit-identical ask for them.
 //!
 //! The modules, bottom up: `program` (the instruction set and its interpreter), `patch`
 //! (where a register goes in the material: fields, slots, clamps), `range` (value ranges of
