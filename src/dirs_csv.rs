@@ -3,7 +3,8 @@
 use crate::error::{CliError, CliResult};
 use glam::{Vec2, Vec3};
 
-/// One row of `DIRS.csv`: directions in the fiber frame, used as given (not renormalised).
+/// One row of `DIRS.csv`: unit directions in the fiber frame, used as given (not renormalised;
+/// a direction whose length is off 1 by more than [`UNIT_TOLERANCE`] is refused).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DirRow {
     /// Toward the viewer.
@@ -25,59 +26,91 @@ pub struct DirRow {
 const REQUIRED: [&str; 6] = ["wo_x", "wo_y", "wo_z", "wi_x", "wi_y", "wi_z"];
 const OPTIONAL: [&str; 6] = ["h", "strand", "t", "root_u", "root_v", "hairs_in_front"];
 
-/// Parses `DIRS.csv` text; errors name the file, line and column.
+/// Parses `DIRS.csv` text with the `csv` crate (RFC 4180: quoted fields and headers, CRLF, a
+/// UTF-8 byte order mark, blank lines skipped; linear in the file size); errors name the file,
+/// line and column.
 pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let Some((_, header)) = lines.next() else {
-        return Err(CliError::new(format!(
-            "{origin}:1:1: empty file: expected a header with {}",
-            REQUIRED.join(",")
-        )));
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let csv_error = |e: csv::Error| {
+        let (line, column) = match e.position() {
+            Some(p) => (p.line(), column_of(text, p.byte() as usize, 0)),
+            None => (1, 1),
+        };
+        CliError::new(format!("{origin}:{line}:{column}: not valid CSV: {e}"))
     };
-    let names: Vec<&str> = header
-        .split(',')
-        .map(|s| s.trim().trim_matches('"'))
-        .collect();
-    let find = |n: &str| names.iter().position(|c| *c == n);
+    let blank = |r: &csv::StringRecord| r.iter().all(str::is_empty);
+    let mut records = reader.records();
+    let header = loop {
+        match records.next() {
+            None => {
+                return Err(CliError::new(format!(
+                    "{origin}:1:1: empty file: expected a header with {}",
+                    REQUIRED.join(",")
+                )))
+            }
+            Some(r) => {
+                let r = r.map_err(csv_error)?;
+                if !blank(&r) {
+                    break r;
+                }
+            }
+        }
+    };
+    let header_line = header.position().map_or(1, |p| p.line());
+    let names: Vec<String> = header.iter().map(str::to_string).collect();
+    let find = |n: &str| names.iter().position(|c| c == n);
     let mut req = [0usize; 6];
     for (slot, name) in req.iter_mut().zip(REQUIRED) {
         *slot = find(name).ok_or_else(|| {
             CliError::new(format!(
-                "{origin}:1:1: the header has no column `{name}` (it needs {})",
+                "{origin}:{header_line}:1: the header has no column `{name}` (it needs {})",
                 REQUIRED.join(",")
             ))
         })?;
     }
     let opt: Vec<Option<usize>> = OPTIONAL.iter().map(|n| find(n)).collect();
     let mut rows = Vec::new();
-    for (idx, line) in lines {
-        let lineno = idx + 1;
-        let fields: Vec<(usize, &str)> = split_with_columns(line);
-        if fields.len() < names.len() {
+    for record in records {
+        let record = record.map_err(csv_error)?;
+        if blank(&record) {
+            continue;
+        }
+        let (lineno, record_start) = record
+            .position()
+            .map_or((0, 0), |p| (p.line(), p.byte() as usize));
+        let col = |field: usize| column_of(text, record_start, field);
+        if record.len() < names.len() {
+            let end = text[record_start..]
+                .find(['\r', '\n'])
+                .map_or(text.len(), |i| record_start + i);
             return Err(CliError::new(format!(
                 "{origin}:{lineno}:{}: {} fields, the header has {}",
-                line.len() + 1,
-                fields.len(),
+                text[record_start..end].chars().count() + 1,
+                record.len(),
                 names.len()
             )));
         }
-        let num = |col: usize| -> CliResult<f32> {
-            let (c, s) = fields[col];
-            let v: f32 = s.trim().parse().map_err(|_| {
+        let num = |field: usize| -> CliResult<f32> {
+            let s = &record[field];
+            let v: f32 = s.parse().map_err(|_| {
                 CliError::new(format!(
-                    "{origin}:{lineno}:{c}: `{}` is not a number (column `{}`)",
-                    s.trim(),
-                    names[col]
+                    "{origin}:{lineno}:{}: `{}` is not a number (column `{}`)",
+                    col(field),
+                    escape(s),
+                    escape(&names[field])
                 ))
             })?;
             if !v.is_finite() {
                 return Err(CliError::new(format!(
-                    "{origin}:{lineno}:{c}: `{}` is not finite (column `{}`)",
-                    s.trim(),
-                    names[col]
+                    "{origin}:{lineno}:{}: `{}` is not finite (column `{}`)",
+                    col(field),
+                    escape(s),
+                    escape(&names[field])
                 )));
             }
             Ok(v)
@@ -88,33 +121,50 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
         let get = |k: usize, default: f32| -> CliResult<f32> { opt[k].map_or(Ok(default), &num) };
         let strand = match opt[1] {
             None => 0,
-            Some(col) => {
-                let (c, s) = fields[col];
-                s.trim().parse::<u32>().map_err(|_| {
-                    CliError::new(format!(
-                        "{origin}:{lineno}:{c}: `{}` is not a strand id (an integer 0..=4294967295)",
-                        s.trim()
-                    ))
-                })?
-            }
+            Some(field) => record[field].parse::<u32>().map_err(|_| {
+                CliError::new(format!(
+                    "{origin}:{lineno}:{}: `{}` is not a strand id (an integer 0..=4294967295)",
+                    col(field),
+                    escape(&record[field])
+                ))
+            })?,
         };
         let h = get(0, 0.0)?;
         if !(-1.0..=1.0).contains(&h) {
-            let c = fields[opt[0].expect("h was read from its column")].0;
+            let c = col(opt[0].expect("h was read from its column"));
             return Err(CliError::new(format!(
                 "{origin}:{lineno}:{c}: h = {h} is outside [-1, 1]"
             )));
         }
         let hairs_in_front = get(5, 0.0)?;
         if hairs_in_front < 0.0 {
-            let c = fields[opt[5].expect("n was read from its column")].0;
+            let c = col(opt[5].expect("n was read from its column"));
             return Err(CliError::new(format!(
                 "{origin}:{lineno}:{c}: hairs_in_front = {hairs_in_front} cannot be negative"
             )));
         }
+        let wo = v3(0, 1, 2)?;
+        let wi = v3(3, 4, 5)?;
+        for (name, w, first) in [("wo", wo, req[0]), ("wi", wi, req[3])] {
+            let len = w.length();
+            // Both models take unit directions (sin θ = w.x); a longer or shorter vector is a
+            // mistake in the file, refused rather than silently renormalised (which would
+            // change nothing for the unit vectors of the contract).
+            if !((1.0 - UNIT_TOLERANCE)..=(1.0 + UNIT_TOLERANCE)).contains(&len) {
+                return Err(CliError::new(format!(
+                    "{origin}:{lineno}:{}: {name} = ({}, {}, {}) has length {} — a direction \
+                     must be a unit vector (within {UNIT_TOLERANCE})",
+                    col(first),
+                    w.x,
+                    w.y,
+                    w.z,
+                    crate::numfmt::g9(f64::from(len))
+                )));
+            }
+        }
         rows.push(DirRow {
-            wo: v3(0, 1, 2)?,
-            wi: v3(3, 4, 5)?,
+            wo,
+            wi,
             h,
             strand,
             t: get(2, 0.0)?,
@@ -125,17 +175,38 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
     Ok(rows)
 }
 
-/// Splits a CSV line on commas, keeping each field's 1-based character column.
-fn split_with_columns(line: &str) -> Vec<(usize, &str)> {
-    let mut out = Vec::new();
-    let mut start = 0;
-    for (i, ch) in line.char_indices() {
-        if ch == ',' {
-            out.push((line[..start].chars().count() + 1, &line[start..i]));
-            start = i + 1;
+/// How far from 1 a direction's length may be (rounding in a file written with 4 digits).
+pub const UNIT_TOLERANCE: f32 = 1e-3;
+
+/// The 1-based character column where field `field` of the record starting at byte
+/// `record_start` begins (quotes respected). Only called for an error, so the scan is cheap.
+fn column_of(text: &str, record_start: usize, field: usize) -> usize {
+    let record_start = record_start.min(text.len());
+    let line_start = text[..record_start].rfind('\n').map_or(0, |i| i + 1);
+    let mut column = text[line_start..record_start].chars().count() + 1;
+    let mut seen = 0;
+    let mut quoted = false;
+    for ch in text[record_start..].chars() {
+        if seen == field {
+            break;
         }
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => seen += 1,
+            '\n' if !quoted => break,
+            _ => {}
+        }
+        column += 1;
     }
-    out.push((line[..start].chars().count() + 1, &line[start..]));
+    column
+}
+
+/// A cell or header for a message: control characters escaped, long text cut.
+fn escape(s: &str) -> String {
+    let mut out: String = s.chars().take(40).flat_map(char::escape_debug).collect();
+    if s.chars().count() > 40 {
+        out.push('…');
+    }
     out
 }
 

@@ -27,10 +27,35 @@ impl fmt::Display for CliError {
 /// Result of a command.
 pub type CliResult<T = ()> = Result<T, CliError>;
 
-/// Reads a whole text file, naming it when it cannot be read.
-pub fn read_text(path: &std::path::Path) -> CliResult<String> {
-    std::fs::read_to_string(path)
-        .map_err(|e| CliError::new(format!("{}: cannot read: {e}", path.display())))
+/// Reads a whole text file of at most `limit_bytes` (see `tress_io::limits`), naming it when
+/// it cannot be read; devices, FIFOs and directories are refused before reading.
+pub fn read_text(path: &std::path::Path, limit_bytes: u64) -> CliResult<String> {
+    tress_io::read_text_bounded(path, limit_bytes)
+        .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
+}
+
+/// Reads a whole file of at most `limit_bytes`, naming it when it cannot be read.
+pub fn read_bytes(path: &std::path::Path, limit_bytes: u64) -> CliResult<Vec<u8>> {
+    tress_io::read_bounded(path, limit_bytes)
+        .map_err(|e| CliError::new(format!("{}: {e}", path.display())))
+}
+
+/// Refuses an output path that names one of the inputs (`render g.json -o g.json` would
+/// replace the graph with the image).
+pub fn refuse_output_over_input<'a>(
+    output: &std::path::Path,
+    inputs: impl IntoIterator<Item = (&'a str, &'a std::path::Path)>,
+) -> CliResult {
+    for (what, input) in inputs {
+        if tress_io::same_file(output, input) {
+            return Err(CliError::new(format!(
+                "{}: the output is the {what} ({}); it would be overwritten — choose another -o",
+                output.display(),
+                input.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The Levenshtein distance between two short names, for "did you mean" suggestions.

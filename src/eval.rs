@@ -39,7 +39,7 @@ pub struct EvalArgs {
 
 /// Runs `tress eval` and returns the whole CSV text (printed only when everything succeeded).
 pub fn run(args: &EvalArgs) -> CliResult<String> {
-    let text = read_text(&args.input)?;
+    let text = read_text(&args.input, tress_io::limits::CSV_BYTES)?;
     let rows = dirs_csv::parse(&text, &args.input.display().to_string())?;
     let cache = TableCache::new();
     let mut out = String::with_capacity(rows.len() * 64);

@@ -158,6 +158,6 @@ pub fn run(cmd: &HairCommand) -> CliResult<Option<String>> {
         }
         HairCommand::Info { file } => hairfile::describe_file(file)
             .map(Some)
-            .map_err(|e| CliError::new(format!("{}: {e}", file.display()))),
+            .map_err(|e| CliError::new(e.to_string())),
     }
 }

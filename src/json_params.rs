@@ -7,7 +7,7 @@ use std::path::Path;
 /// Reads and parses a JSON parameter file; errors carry `file:line:column` and, for an unknown
 /// field, the closest known name.
 pub fn load<T: DeserializeOwned>(path: &Path) -> CliResult<T> {
-    let text = read_text(path)?;
+    let text = read_text(path, tress_io::limits::PARAMS_BYTES)?;
     parse(&text, &path.display().to_string())
 }
 

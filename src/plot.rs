@@ -84,6 +84,11 @@ pub fn run(a: &PlotArgs) -> CliResult {
             a.theta_i_deg
         )));
     }
+    let mut inputs = vec![("graph", a.graph.as_path())];
+    if let Some(c) = &a.compare {
+        inputs.push(("--compare graph", c.as_path()));
+    }
+    crate::error::refuse_output_over_input(&a.output, inputs)?;
     let material = graph_material(&a.graph)?;
     let compare = a.compare.as_deref().map(graph_material).transpose()?;
     let opts = PlotOptions {
@@ -110,24 +115,8 @@ pub fn run(a: &PlotArgs) -> CliResult {
     write_atomic(&a.output, &png)
 }
 
-/// Writes bytes to a temporary file beside `path`, then renames it into place.
+/// Writes bytes atomically (see `tress_io::write_atomic`: fsync of the file and directory).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| CliError::new(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let fail = |e: std::io::Error| CliError::new(format!("{}: cannot write: {e}", path.display()));
-    std::fs::write(&tmp, bytes).map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        fail(e)
-    })
+    tress_io::write_atomic(path, bytes)
+        .map_err(|e| CliError::new(format!("{}: cannot write: {e}", path.display())))
 }

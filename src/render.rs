@@ -215,8 +215,9 @@ pub fn load_hair(
                     "--style and --strands apply to procedural hair (head, ball), not to a .hair file",
                 ));
             }
-            let strands = hairfile::read_file(Path::new(file))
-                .map_err(|e| CliError::new(format!("{file}: {e}")))?;
+            // The error names the file already.
+            let strands =
+                hairfile::read_file(Path::new(file)).map_err(|e| CliError::new(e.to_string()))?;
             return Ok((strands, None));
         }
     };
@@ -240,7 +241,7 @@ pub fn build_scene(
     let bounds = tress_render::framing_bounds(strands, head.as_ref());
     let mut scene = match scene_file {
         Some(path) => {
-            Scene::from_json(&read_text(path)?, &path.display().to_string(), bounds, head)
+            Scene::from_json(&read_text(path, tress_io::limits::SCENE_BYTES)?, &path.display().to_string(), bounds, head)
                 .map_err(|e| CliError::new(e.to_string()))?
         }
         None => Scene::framed(bounds, "three_point", head).expect("three_point is a preset"),
@@ -505,8 +506,7 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
             Some((t, rows))
         }
     };
-    let graph_bytes = std::fs::read(&a.graph)
-        .map_err(|e| CliError::new(format!("{}: cannot read: {e}", a.graph.display())))?;
+    let graph_bytes = crate::error::read_bytes(&a.graph, tress_io::limits::GRAPH_BYTES)?;
     let material = compile_graph(&a.graph)?;
     let graph_name = serde_json::from_slice::<serde_json::Value>(&graph_bytes)
         .ok()
@@ -560,6 +560,26 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
             .flat_map(|o| o.to_le_bytes())
             .collect::<Vec<u8>>(),
     );
+    let pattern = sequence_pattern(&a.output, a.turntable.is_some());
+    let mut inputs = vec![("graph", a.graph.as_path())];
+    if !matches!(a.hair.as_str(), "head" | "ball") {
+        inputs.push(("hair file", Path::new(&a.hair)));
+    }
+    if let Some(s) = &a.scene {
+        inputs.push(("scene", s.as_path()));
+    }
+    for &frame in &frames {
+        let aov_names: &[&str] = if a.aovs && format == Format::Png {
+            &tress_render::AOV_NAMES
+        } else {
+            &["beauty"]
+        };
+        for name in aov_names {
+            let aov = (*name != "beauty").then_some(*name);
+            let out = frame_path(&pattern, frame, aov);
+            crate::error::refuse_output_over_input(&out, inputs.iter().copied())?;
+        }
+    }
     Ok(Job {
         material,
         strands,
@@ -568,7 +588,7 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
         format,
         sequence,
         frames,
-        pattern: sequence_pattern(&a.output, a.turntable.is_some()),
+        pattern,
         band,
         graph_name,
         args: canonical_args(a),
@@ -679,16 +699,24 @@ pub fn run(a: &RenderArgs) -> CliResult {
                 tress_render::write_exr_atomic(&p, &aovs, &info).map_err(|e| write_err(&p, e))?;
             }
             Format::Png => {
-                let p = frame_path(&job.pattern, frame, None);
-                tress_render::write_png_atomic(&p, &aovs, "beauty", a.exposure)
-                    .map_err(|e| write_err(&p, e))?;
+                // The beauty image and its AOVs are one set: all written, or none (a full
+                // disk part-way leaves the previous files, not a mix).
+                let mut set = tress_io::AtomicSet::new();
+                let mut names = vec!["beauty"];
                 if a.aovs {
-                    for name in tress_render::AOV_NAMES.iter().filter(|n| **n != "beauty") {
-                        let p = frame_path(&job.pattern, frame, Some(name));
-                        tress_render::write_png_atomic(&p, &aovs, name, a.exposure)
-                            .map_err(|e| write_err(&p, e))?;
-                    }
+                    names.extend(tress_render::AOV_NAMES.iter().filter(|n| **n != "beauty"));
                 }
+                for name in names {
+                    let aov = (name != "beauty").then_some(name);
+                    let p = frame_path(&job.pattern, frame, aov);
+                    let bytes = tress_render::encode_png(&aovs, name, a.exposure)
+                        .map_err(|e| write_err(&p, e))?;
+                    set.add(&p, &bytes).map_err(|e| {
+                        CliError::new(format!("{}: cannot write: {e}", p.display()))
+                    })?;
+                }
+                set.commit()
+                    .map_err(|e| CliError::new(format!("{}: cannot write: {e}", a.output.display())))?;
             }
         }
     }

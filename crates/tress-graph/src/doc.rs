@@ -5,7 +5,6 @@ use crate::diag::{suggestion, Diagnostic, Diagnostics};
 use serde::{Serialize, Serializer};
 use serde_json::{Map, Value};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 /// The `format` tag every material file carries.
@@ -148,28 +147,10 @@ impl Document {
         s
     }
 
-    /// Saves atomically: writes a temporary file beside `path`, syncs it, then renames it over
-    /// `path`, so a crash never leaves a half-written graph.
+    /// Saves atomically (see `tress_io::write_atomic`: a synced temporary sibling renamed
+    /// over `path`, the directory synced), so a crash never leaves a half-written graph.
     pub fn save_atomic(&self, path: &Path) -> std::io::Result<()> {
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let file_name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "graph.json".into());
-        let tmp = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
-        let result = (|| {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(self.to_json_pretty().as_bytes())?;
-            f.sync_all()?;
-            std::fs::rename(&tmp, path)
-        })();
-        if result.is_err() {
-            let _ = std::fs::remove_file(&tmp);
-        }
-        result
+        tress_io::write_atomic(path, self.to_json_pretty().as_bytes())
     }
 
     /// The node with id `id`.
@@ -267,11 +248,16 @@ pub fn load_str(text: &str, origin: &str) -> Result<Document, Diagnostics> {
 /// Reads and parses a document file (see [`load_str`]).
 pub fn load_file(path: &Path) -> Result<Document, Diagnostics> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Diagnostics::from(Diagnostic::global(format!("cannot read the file: {e}")))
-            .with_origin(&origin)
-    })?;
+    let text = read_graph_text(path)?;
     load_str(&text, &origin)
+}
+
+/// Reads a graph file's text, bounded by `tress_io::limits::GRAPH_BYTES` (devices, FIFOs and
+/// directories are refused before reading); the error names the file.
+pub fn read_graph_text(path: &Path) -> Result<String, Diagnostics> {
+    tress_io::read_text_bounded(path, tress_io::limits::GRAPH_BYTES).map_err(|e| {
+        Diagnostics::from(Diagnostic::global(e.to_string())).with_origin(&path.display().to_string())
+    })
 }
 
 fn load_inner(text: &str) -> Result<Document, Diagnostics> {

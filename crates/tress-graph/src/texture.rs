@@ -80,15 +80,54 @@ fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
+/// The largest texture side, texels.
+pub const MAX_TEXTURE_SIDE: u32 = 16384;
+/// The most texels a texture may have (8192², 64 Mi): decoded to floats it takes 12 bytes per
+/// texel (768 MB) plus the decoder's own buffer.
+pub const MAX_TEXTURE_TEXELS: u64 = 8192 * 8192;
+
+/// Refuses an image too large to decode (checked from its header, before decoding).
+pub fn check_texture_size(width: u32, height: u32) -> Result<(), String> {
+    let texels = u64::from(width) * u64::from(height);
+    if width > MAX_TEXTURE_SIDE || height > MAX_TEXTURE_SIDE || texels > MAX_TEXTURE_TEXELS {
+        return Err(format!(
+            "the image is {width}×{height} ({texels} texels, {} as linear floats); textures are \
+             limited to {MAX_TEXTURE_SIDE} texels a side and {MAX_TEXTURE_TEXELS} texels (8192×8192)",
+            tress_io::human_bytes(texels * 12)
+        ));
+    }
+    Ok(())
+}
+
 impl Texture {
     /// Decodes `path`; `srgb` converts sRGB-encoded values to linear. The error says why
     /// (missing file with the path looked at, or an undecodable image).
     pub fn load(path: &Path, srgb: bool) -> Result<Texture, String> {
-        if !path.is_file() {
+        if !path.exists() {
             return Err(format!("file not found (looked for {})", path.display()));
         }
-        let img =
-            image::open(path).map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+        let bytes = tress_io::read_bounded(path, tress_io::limits::IMAGE_BYTES)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+        // The size comes from the header, before anything is decoded: a small file can claim
+        // a huge image (a 389 KB PNG of 20000×20000 would need 8 GB as floats).
+        let (w, h) = reader
+            .into_dimensions()
+            .map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+        check_texture_size(w, h).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(&bytes[..]))
+            .with_guessed_format()
+            .map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+        limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+        limits.max_alloc = Some(MAX_TEXTURE_TEXELS * 16);
+        reader.limits(limits);
+        let img = reader
+            .decode()
+            .map_err(|e| format!("cannot decode {}: {e}", path.display()))?;
         let rgb = img.to_rgb32f();
         let (w, h) = (rgb.width() as usize, rgb.height() as usize);
         if w == 0 || h == 0 {

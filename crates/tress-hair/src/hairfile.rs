@@ -13,7 +13,6 @@
 use crate::strands::{bounds_of, root_uv_about_origin, StrandSet};
 use glam::{Vec2, Vec3};
 use std::fmt;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Size of the fixed header in bytes.
@@ -664,7 +663,9 @@ pub fn write(s: &StrandSet) -> Result<Vec<u8>, HairFileError> {
 
 /// Reads and parses a `.hair` file; errors name the path.
 pub fn read_hair_file(path: &Path) -> Result<HairFile, HairFileError> {
-    let bytes = std::fs::read(path)
+    // Bounded: a device such as /dev/zero or a file over `limits::HAIR_BYTES` is refused
+    // before anything is allocated.
+    let bytes = tress_io::read_bounded(path, tress_io::limits::HAIR_BYTES)
         .map_err(|e| HairFileError::from(HairFileErrorKind::Io(e.to_string())).at(path))?;
     HairFile::parse(&bytes).map_err(|e| e.at(path))
 }
@@ -674,37 +675,11 @@ pub fn read_file(path: &Path) -> Result<StrandSet, HairFileError> {
     read_hair_file(path)?.to_strands().map_err(|e| e.at(path))
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file in the same directory, flushed to
-/// disk, then renamed over `path`, so a crash never leaves a half-written file there.
+/// Writes `bytes` to `path` atomically (see `tress_io::write_atomic`: a synced temporary
+/// sibling renamed into place, the directory synced), so a crash never leaves a half-written
+/// file there.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("{}: not a file path", path.display()),
-        )
-    })?;
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{n}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    tress_io::write_atomic(path, bytes)
 }
 
 /// Writes a strand set as a `.hair` file atomically (see [`write_bytes_atomic`]).
