@@ -3,8 +3,9 @@
 use crate::error::{CliError, CliResult};
 use glam::{Vec2, Vec3};
 
-/// One row of `DIRS.csv`: unit directions in the fiber frame, used as given (not renormalised;
-/// a direction whose length is off 1 by more than [`UNIT_TOLERANCE`] is refused).
+/// One row of `DIRS.csv`: unit directions in the fiber frame (a direction whose length is off
+/// 1 by more than [`UNIT_TOLERANCE`] is normalized, a zero one refused, the same for both
+/// models).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DirRow {
     /// Toward the viewer.
@@ -38,7 +39,10 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
         .from_reader(text.as_bytes());
     let csv_error = |e: csv::Error| {
         let (line, column) = match e.position() {
-            Some(p) => (p.line(), column_of(text, p.byte() as usize, 0)),
+            Some(p) => {
+                let (line, start) = locate(text, p.byte());
+                (line, column_of(text, start, 0))
+            }
             None => (1, 1),
         };
         CliError::new(format!("{origin}:{line}:{column}: not valid CSV: {e}"))
@@ -61,7 +65,7 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
             }
         }
     };
-    let header_line = header.position().map_or(1, |p| p.line());
+    let header_line = locate(text, header.position().map_or(0, |p| p.byte())).0;
     let names: Vec<String> = header.iter().map(str::to_string).collect();
     let find = |n: &str| names.iter().position(|c| c == n);
     let mut req = [0usize; 6];
@@ -80,9 +84,7 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
         if blank(&record) {
             continue;
         }
-        let (lineno, record_start) = record
-            .position()
-            .map_or((0, 0), |p| (p.line(), p.byte() as usize));
+        let (lineno, record_start) = locate(text, record.position().map_or(0, |p| p.byte()));
         let col = |field: usize| column_of(text, record_start, field);
         if record.len() < names.len() {
             let end = text[record_start..]
@@ -143,25 +145,21 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
                 "{origin}:{lineno}:{c}: hairs_in_front = {hairs_in_front} cannot be negative"
             )));
         }
-        let wo = v3(0, 1, 2)?;
-        let wi = v3(3, 4, 5)?;
-        for (name, w, first) in [("wo", wo, req[0]), ("wi", wi, req[3])] {
-            let len = w.length();
-            // Both models take unit directions (sin θ = w.x); a longer or shorter vector is a
-            // mistake in the file, refused rather than silently renormalised (which would
-            // change nothing for the unit vectors of the contract).
-            if !((1.0 - UNIT_TOLERANCE)..=(1.0 + UNIT_TOLERANCE)).contains(&len) {
-                return Err(CliError::new(format!(
-                    "{origin}:{lineno}:{}: {name} = ({}, {}, {}) has length {} — a direction \
-                     must be a unit vector (within {UNIT_TOLERANCE})",
+        let mut dirs = [v3(0, 1, 2)?, v3(3, 4, 5)?];
+        for (w, (name, first)) in dirs.iter_mut().zip([("wo", req[0]), ("wi", req[3])]) {
+            *w = unit(*w).ok_or_else(|| {
+                CliError::new(format!(
+                    "{origin}:{lineno}:{}: {name} = ({}, {}, {}) has no direction (length {}); \
+                     a direction needs a length of at least {MIN_LENGTH}",
                     col(first),
                     w.x,
                     w.y,
                     w.z,
-                    crate::numfmt::g9(f64::from(len))
-                )));
-            }
+                    crate::numfmt::g9(f64::from(w.length()))
+                ))
+            })?;
         }
+        let [wo, wi] = dirs;
         rows.push(DirRow {
             wo,
             wi,
@@ -175,8 +173,37 @@ pub fn parse(text: &str, origin: &str) -> CliResult<Vec<DirRow>> {
     Ok(rows)
 }
 
-/// How far from 1 a direction's length may be (rounding in a file written with 4 digits).
-pub const UNIT_TOLERANCE: f32 = 1e-3;
+/// How far from 1 a direction's length may be and still be used exactly as given.
+pub const UNIT_TOLERANCE: f32 = 1e-6;
+
+/// The shortest direction accepted (shorter ones are mostly rounding noise around zero).
+pub const MIN_LENGTH: f32 = 1e-6;
+
+/// `w` as a unit vector: both models read sin θ = w.x, so a longer vector (`2,0,0`) gave the
+/// physical model NaN and the AFC model a different angle. A vector already unit within
+/// [`UNIT_TOLERANCE`] is kept bit for bit (the contract's directions are unit to 4e-8).
+fn unit(w: Vec3) -> Option<Vec3> {
+    let len = w.length();
+    if !(len >= MIN_LENGTH && len.is_finite()) {
+        return None;
+    }
+    if (len - 1.0).abs() <= UNIT_TOLERANCE {
+        Some(w)
+    } else {
+        Some(w / len)
+    }
+}
+
+/// The 1-based line and the byte where a record starting at byte `byte` (as the csv reader
+/// reports it: at the line break before the record after a CRLF) really starts.
+fn locate(text: &str, byte: u64) -> (u64, usize) {
+    let mut start = (byte as usize).min(text.len());
+    while text[start..].starts_with(['\r', '\n']) {
+        start += 1;
+    }
+    let line = text.as_bytes()[..start].iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+    (line, start)
+}
 
 /// The 1-based character column where field `field` of the record starting at byte
 /// `record_start` begins (quotes respected). Only called for an error, so the scan is cheap.

@@ -92,6 +92,9 @@ pub struct GenerateArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Refuse to run past this much memory (e.g. 16G; default: the machine's memory).
+    #[arg(long, value_name = "SIZE", value_parser = crate::memory::parse_memory)]
+    pub max_memory: Option<u64>,
     /// Output .hair file.
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -146,6 +149,17 @@ pub fn run(cmd: &HairCommand) -> CliResult<Option<String>> {
     match cmd {
         HairCommand::Generate(a) => {
             let p = groom_params(a)?;
+            p.validate()
+                .map_err(|e| CliError::new(format!("hair: {e}")))?;
+            let points = p.strands as u64 * p.points_per_strand as u64;
+            crate::memory::check(
+                crate::memory::groom_bytes(points),
+                a.max_memory,
+                &format!(
+                    "hair generate: {} strands × {} points",
+                    p.strands, p.points_per_strand
+                ),
+            )?;
             let groom = tress_hair::generate(&p);
             hairfile::write_file_atomic(&a.output, &groom.strands)
                 .map_err(|e| CliError::new(format!("{}: cannot write: {e}", a.output.display())))?;

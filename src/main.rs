@@ -10,6 +10,7 @@ mod eval;
 mod farm;
 mod hair;
 mod json_params;
+mod memory;
 mod merge;
 mod numfmt;
 mod plot;

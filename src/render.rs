@@ -72,6 +72,9 @@ pub struct RenderArgs {
     /// No progress output (a progress bar is shown only on a terminal anyway).
     #[arg(long, short = 'q')]
     pub quiet: bool,
+    /// Refuse to run past this much memory (e.g. 16G; default: the machine's memory).
+    #[arg(long, value_name = "SIZE", value_parser = crate::memory::parse_memory)]
+    pub max_memory: Option<u64>,
     /// Also write every AOV (PNG: one file per AOV, OUT.<aov>.png; EXR: always all layers).
     #[arg(long)]
     pub aovs: bool,
@@ -382,6 +385,9 @@ pub struct Job {
     pub pattern: PathBuf,
     /// The band to render, its rows.
     pub band: Option<(TileArg, (u32, u32))>,
+    /// A large PNG beauty image is rendered in bands of this many rows, so its memory stays
+    /// bounded (see [`banded_rows`]).
+    pub banded: Option<u32>,
     /// The graph's display name (its file stem if it has none).
     pub graph_name: String,
     /// The `render` arguments that define the image (see [`canonical_args`]).
@@ -411,6 +417,9 @@ pub fn canonical_args(a: &RenderArgs) -> Vec<String> {
     }
     if let Some(n) = a.strands {
         opt("--strands", n.to_string());
+    }
+    if let Some(m) = a.max_memory {
+        opt("--max-memory", m.to_string());
     }
     if let Some(l) = &a.lights {
         opt("--lights", l.clone());
@@ -518,6 +527,26 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default()
         });
+    let settings = RenderSettings {
+        width: a.size.0,
+        height: a.size.1,
+        samples: a.samples,
+        threads: a.threads,
+        seed: a.seed,
+        exposure: a.exposure,
+    };
+    settings
+        .validate()
+        .map_err(|e| CliError::new(e.to_string()))?;
+    let banded = banded_rows(a, format);
+    // Estimated from the counts before the groom is generated (a file's counts are checked
+    // once it is read, below): 1e8 strands are refused in milliseconds, not after 55 s.
+    if let Some(points) = procedural_points(&a.hair, a.strands) {
+        let strands = a.strands.unwrap_or(points / 24);
+        let estimate = crate::memory::groom_bytes(points as u64)
+            + render_memory(strands, points, 4, &settings, banded);
+        crate::memory::check(estimate, a.max_memory, &render_what(a, strands, points))?;
+    }
     let (strands, head) = load_hair(&a.hair, a.style, a.strands, a.seed)?;
     let mut scene = build_scene(a.scene.as_deref(), a.lights.as_deref(), &strands, head)?;
     let default_orbit = if a.hair == "head" && a.scene.is_none() {
@@ -534,17 +563,18 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
     if orbit != 0.0 {
         scene = scene.orbit_rig(orbit);
     }
-    let settings = RenderSettings {
-        width: a.size.0,
-        height: a.size.1,
-        samples: a.samples,
-        threads: a.threads,
-        seed: a.seed,
-        exposure: a.exposure,
-    };
-    settings
-        .validate()
-        .map_err(|e| CliError::new(e.to_string()))?;
+    let estimate = render_memory(
+        strands.strand_count(),
+        strands.points.len(),
+        scene.lights.len(),
+        &settings,
+        banded,
+    );
+    crate::memory::check(
+        estimate,
+        a.max_memory,
+        &render_what(a, strands.strand_count(), strands.points.len()),
+    )?;
     let mut hash = Fnv::new();
     hash.bytes(&graph_bytes);
     hash.floats(strands.points.iter().flat_map(|p| p.to_array()));
@@ -590,6 +620,7 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
         frames,
         pattern,
         band,
+        banded,
         graph_name,
         args: canonical_args(a),
         turntable: a.turntable.is_some(),
@@ -627,6 +658,101 @@ impl Job {
     }
 }
 
+/// Images with more pixels than this are rendered band by band when only the beauty PNG is
+/// written (4 Mpx: 2048²).
+pub const BANDED_PIXELS: u64 = 2048 * 2048;
+
+/// The image memory of one band, bytes: its rows of every AOV (about 312 bytes per pixel with
+/// the renderer's working copies).
+const BAND_BUDGET_BYTES: u64 = 512 << 20;
+
+/// The rows per band of a large PNG beauty render (`None`: render the image whole). Every band
+/// is those rows of the whole image bit for bit (`tress_render::render_band`), so banding
+/// changes the memory, not the pixels: an 8192² image needs its 8-bit rows (200 MB) and one
+/// band, instead of every AOV of every pixel (over 8 GB).
+pub fn banded_rows(a: &RenderArgs, format: Format) -> Option<u32> {
+    let (w, h) = a.size;
+    let pixels = u64::from(w) * u64::from(h);
+    if format != Format::Png || a.aovs || a.tile.is_some() || pixels <= BANDED_PIXELS {
+        return None;
+    }
+    let rows = (BAND_BUDGET_BYTES / (u64::from(w) * 312)).max(32) / 32 * 32;
+    Some((rows as u32).min(h))
+}
+
+/// The peak memory of a render, bytes: `tress_render::memory_estimate` of the whole image,
+/// or of one band plus the 8-bit image and its PNG encoding when banded.
+fn render_memory(
+    strands: usize,
+    points: usize,
+    lights: usize,
+    settings: &RenderSettings,
+    banded: Option<u32>,
+) -> u64 {
+    match banded {
+        None => tress_render::memory_estimate(strands, points, lights, settings),
+        Some(rows) => {
+            let band = RenderSettings {
+                height: rows,
+                ..*settings
+            };
+            let pixels = u64::from(settings.width) * u64::from(settings.height);
+            tress_render::memory_estimate(strands, points, lights, &band) + pixels * 6
+        }
+    }
+}
+
+/// The points of a procedural groom (`head`, `ball`) before it is generated.
+fn procedural_points(hair: &str, strands: Option<usize>) -> Option<usize> {
+    let p = match hair {
+        "head" => GroomParams::head(),
+        "ball" => GroomParams::ball(),
+        _ => return None,
+    };
+    Some(strands.unwrap_or(p.strands).saturating_mul(p.points_per_strand))
+}
+
+/// A render for a message: `render: 100000000 strands (2400000000 points) at 512x512`.
+fn render_what(a: &RenderArgs, strands: usize, points: usize) -> String {
+    format!(
+        "render: {strands} strands ({points} points) at {}x{}",
+        a.size.0, a.size.1
+    )
+}
+
+/// Renders a PNG beauty image band by band into 8-bit rows (see [`banded_rows`]).
+fn render_banded(
+    job: &Job,
+    scene: &Scene,
+    rows_per_band: u32,
+    exposure: f32,
+    progress: &(dyn Fn(f32) + Sync),
+    cancel: &AtomicBool,
+) -> CliResult<Vec<u8>> {
+    let (w, h) = (job.settings.width, job.settings.height);
+    let mut rgb = Vec::with_capacity(w as usize * h as usize * 3);
+    let mut y0 = 0;
+    while y0 < h {
+        let y1 = (y0 + rows_per_band).min(h);
+        let part = |f: f32| progress((y0 as f32 + f * (y1 - y0) as f32) / h as f32);
+        let band = tress_render::render_band(
+            scene,
+            &job.strands,
+            &job.material,
+            &job.settings,
+            (y0, y1),
+            &part,
+            cancel,
+        )
+        .map_err(|e| CliError::new(format!("render: {e}")))?;
+        let bytes = tress_render::aov_rgb8(&band, "beauty", exposure)
+            .map_err(|e| CliError::new(format!("render: {e}")))?;
+        rgb.extend_from_slice(&bytes);
+        y0 = y1;
+    }
+    Ok(rgb)
+}
+
 /// Runs `tress render`.
 pub fn run(a: &RenderArgs) -> CliResult {
     let job = prepare(a)?;
@@ -662,6 +788,23 @@ pub fn run(a: &RenderArgs) -> CliResult {
                 b.set_position(base + (f.clamp(0.0, 1.0) * 1000.0) as u64);
             }
         };
+        if let Some(rows) = job.banded {
+            let p = frame_path(&job.pattern, frame, None);
+            let rgb = render_banded(&job, &scene, rows, a.exposure, &progress, &cancel)?;
+            let mut png = Vec::new();
+            image::ImageEncoder::write_image(
+                image::codecs::png::PngEncoder::new(&mut png),
+                &rgb,
+                job.settings.width,
+                job.settings.height,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| CliError::new(format!("{}: cannot encode: {e}", p.display())))?;
+            drop(rgb);
+            tress_io::write_atomic(&p, &png)
+                .map_err(|e| CliError::new(format!("{}: cannot write: {e}", p.display())))?;
+            continue;
+        }
         let aovs = match job.band {
             Some((_, rows)) => tress_render::render_band(
                 &scene,

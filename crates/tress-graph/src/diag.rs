@@ -58,14 +58,34 @@ impl fmt::Display for Diagnostic {
             }
         }
         write!(f, ": ")?;
-        match (&self.node, &self.input) {
+        let node = self.node.as_deref().map(escape_controls);
+        let input = self.input.as_deref().map(escape_controls);
+        match (node, input) {
             (Some(n), Some(i)) => write!(f, "node '{n}', input '{i}': ")?,
             (Some(n), None) => write!(f, "node '{n}': ")?,
             (None, Some(i)) => write!(f, "'{i}': ")?,
             (None, None) => {}
         }
-        write!(f, "{}", self.message)
+        write!(f, "{}", escape_controls(&self.message))
     }
+}
+
+/// Control characters (a newline, a bell, an escape sequence in a node id) written as `\n`,
+/// `\u{7}`, so a message stays one line and cannot drive the terminal.
+pub fn escape_controls(s: &str) -> std::borrow::Cow<'_, str> {
+    if !s.chars().any(char::is_control) {
+        return s.into();
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect::<String>()
+        .into()
 }
 
 /// All problems of a document at once (validation never stops at the first).

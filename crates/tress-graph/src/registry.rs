@@ -6,7 +6,11 @@
 //! (`AfcParams::default()`, `MultipleParams::default()`, `PhysicalParams::default()`); a test
 //! checks that they stay equal.
 
-const INF: f64 = f64::INFINITY;
+/// The hard bound of every number that is otherwise unbounded (intensities, colors, shifts,
+/// math values): a few such inputs multiplied stay far inside f32 (intensities near 1e38 gave
+/// NaN pixels), and no look needs more. Equal to `tress_shading::MAX_MAGNITUDE`.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+const INF: f64 = MAX_MAGNITUDE;
 use tress_shading::afc::{
     DEFAULT_R_INTENSITY, DEFAULT_R_SHIFT_DEG, DEFAULT_R_WIDTH_DEG, DEFAULT_TRT_INTENSITY,
     DEFAULT_TT_INTENSITY,

@@ -331,7 +331,7 @@ fn fmt_bound(v: f64) -> String {
     } else if v == f64::NEG_INFINITY {
         "-inf".into()
     } else {
-        format!("{v}")
+        tress_shading::fmt_short(v)
     }
 }
 
@@ -343,7 +343,7 @@ fn check_number(def: &InputDef, v: f64) -> Result<(), String> {
     }
     let (lo, hi) = def.hard_range;
     if v < lo || v > hi {
-        let why = if lo == 0.0 && hi == f64::INFINITY {
+        let why = if v < lo && lo == 0.0 && hi == crate::registry::MAX_MAGNITUDE {
             if def.name.contains("width") {
                 ": a width cannot be negative".to_string()
             } else {
@@ -353,13 +353,14 @@ fn check_number(def: &InputDef, v: f64) -> Result<(), String> {
             String::new()
         };
         return Err(format!(
-            "value {v} is outside the allowed range [{}, {}]{why}",
+            "value {} is outside the allowed range [{}, {}]{why}",
+            fmt_bound(v),
             fmt_bound(lo),
             fmt_bound(hi)
         ));
     }
     if def.integer && v.fract() != 0.0 {
-        return Err(format!("must be a whole number, got {v}"));
+        return Err(format!("must be a whole number, got {}", fmt_bound(v)));
     }
     Ok(())
 }

@@ -75,17 +75,19 @@ impl fmt::Display for ReadError {
 
 impl std::error::Error for ReadError {}
 
-/// A byte count for messages: `512 B`, `3.2 MB`, `8.0 GB` (decimal units).
+/// A byte count for messages in binary units, as `--max-memory` takes them: `512 B`,
+/// `3.2 MiB`, `26.8 GiB`.
 pub fn human_bytes(bytes: u64) -> String {
     let b = bytes as f64;
-    if b < 1e3 {
+    const K: f64 = 1024.0;
+    if b < K {
         format!("{bytes} B")
-    } else if b < 1e6 {
-        format!("{:.1} KB", b / 1e3)
-    } else if b < 1e9 {
-        format!("{:.1} MB", b / 1e6)
+    } else if b < K * K {
+        format!("{:.1} KiB", b / K)
+    } else if b < K * K * K {
+        format!("{:.1} MiB", b / (K * K))
     } else {
-        format!("{:.1} GB", b / 1e9)
+        format!("{:.1} GiB", b / (K * K * K))
     }
 }
 
@@ -329,6 +331,14 @@ impl AtomicSet {
         path: &Path,
         write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
     ) -> io::Result<()> {
+        // A target the rename could not replace fails now, before anything is renamed.
+        if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+            self.discard();
+            return Err(io::Error::other(format!(
+                "{} is a directory",
+                path.display()
+            )));
+        }
         remove_stale_temps(path);
         let tmp = temp_path(path)?;
         let result = (|| {
@@ -530,6 +540,7 @@ mod tests {
     #[test]
     fn bytes_are_printed_for_people() {
         assert_eq!(human_bytes(512), "512 B");
-        assert_eq!(human_bytes(28_800_000_000), "28.8 GB");
+        assert_eq!(human_bytes(28_800_000_000), "26.8 GiB");
+        assert_eq!(human_bytes(3 << 19), "1.5 MiB");
     }
 }

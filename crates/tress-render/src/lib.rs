@@ -14,6 +14,7 @@ pub mod bench;
 mod dom;
 mod ext;
 mod geom;
+pub mod limits;
 mod output;
 mod render;
 mod scene;

@@ -547,7 +547,7 @@ impl Scene {
                 self.head_color
             ));
         }
-        Ok(())
+        self.check_magnitudes()
     }
 
     /// Parses a scene file (see `SCENE.md`). Missing parts come from `bounds` (framing camera,
@@ -583,8 +583,10 @@ impl Scene {
             })?,
             None => Vec::new(),
         };
-        lights.extend(spec.lights.iter().copied());
-        if spec.preset.is_none() && spec.lights.is_empty() {
+        // `"lights": []` means no lights; only a scene naming neither lights nor a preset
+        // gets the default rig.
+        lights.extend(spec.lights.iter().flatten().copied());
+        if spec.preset.is_none() && spec.lights.is_none() {
             lights = light_preset("three_point", bounds).expect("preset exists");
         }
         let (head, head_color) = match spec.head {
@@ -621,7 +623,7 @@ impl Scene {
             camera: Some(self.camera),
             orbit_deg: None,
             preset: None,
-            lights: self.lights.clone(),
+            lights: Some(self.lights.clone()),
             background: Some(self.background),
             head: match self.head {
                 Some(e) => HeadSpec::Given(HeadObject {
@@ -670,7 +672,7 @@ struct SceneFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     preset: Option<String>,
     #[serde(default)]
-    lights: Vec<Light>,
+    lights: Option<Vec<Light>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     background: Option<Rgb>,
     #[serde(default)]

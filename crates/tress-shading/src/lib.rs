@@ -42,25 +42,48 @@ impl std::fmt::Display for ParamError {
 
 impl std::error::Error for ParamError {}
 
-/// Checks that `value` is finite, naming `field` when it is not.
+/// Checks that `value` is finite and within ±[`MAX_MAGNITUDE`], naming `field` when not.
 pub fn check_finite(field: &str, value: f32) -> Result<(), ParamError> {
-    if value.is_finite() {
+    if value.is_finite() && value.abs() <= MAX_MAGNITUDE {
         Ok(())
     } else {
         Err(ParamError {
             field: field.to_string(),
-            message: format!("must be a finite number, got {value}"),
+            message: format!(
+                "must be a finite number within ±{MAX_MAGNITUDE:e}, got {}",
+                fmt_short(value)
+            ),
         })
+    }
+}
+
+/// The largest magnitude of any parameter (intensity, color, shift, width, ...): a few of
+/// them multiplied stay far inside f32, where values near 1e38 overflowed to NaN.
+pub const MAX_MAGNITUDE: f32 = 1e6;
+
+/// A number for a message, short: `0.25`, `-7.5`, but `1e38` and `1e-30` (not 39 digits).
+pub fn fmt_short<T>(v: T) -> String
+where
+    T: Copy + Into<f64> + std::fmt::Display + std::fmt::LowerExp,
+{
+    let x: f64 = v.into();
+    if x != 0.0 && x.is_finite() && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
 /// Checks every channel of a color is finite, naming `field` when one is not.
 pub fn check_finite_rgb(field: &str, value: Rgb) -> Result<(), ParamError> {
     for (c, v) in ["r", "g", "b"].iter().zip(value.to_array()) {
-        if !v.is_finite() {
+        if !(v.is_finite() && v.abs() <= MAX_MAGNITUDE) {
             return Err(ParamError {
                 field: format!("{field}.{c}"),
-                message: format!("must be a finite number, got {v}"),
+                message: format!(
+                    "must be a finite number within ±{MAX_MAGNITUDE:e}, got {}",
+                    fmt_short(v)
+                ),
             });
         }
     }

@@ -45,17 +45,16 @@ pub fn compile(doc: &Document, base_dir: &Path) -> Result<CompiledMaterial, Diag
     let Some(out) = analysis.output else {
         return Err(Diagnostic::global("no output node").into());
     };
-    Compiler::new(&analysis).build(out)
+    let mut compiler = Compiler::new(&analysis);
+    compiler.precompile_deep(out);
+    compiler.build(out)
 }
 
 /// Loads, validates and compiles a graph file; diagnostics carry the file name and the line
 /// and column of the node / input concerned.
 pub fn compile_file(path: &Path) -> Result<CompiledMaterial, Diagnostics> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Diagnostics::from(Diagnostic::global(format!("cannot read the file: {e}")))
-            .with_origin(&origin)
-    })?;
+    let text = crate::doc::read_graph_text(path)?;
     let doc = crate::doc::load_str(&text, &origin)?;
     let base = path
         .parent()

@@ -28,6 +28,7 @@
 //! `material` ([`CompiledMaterial`] and its evaluation entry points) and `lower` (the
 //! compiler from a validated document to all of the above).
 
+mod deep;
 mod direct;
 mod lower;
 mod material;
