@@ -185,6 +185,21 @@ fn image_sizes_are_estimated_and_large_beauty_pngs_render_in_bands() {
         .unwrap_or_else(|| panic!("an estimate in GiB: {err}"));
     assert!(gib > 0.25 && gib < 4.0, "{err}");
     assert!(names(&d).is_empty());
+    // Just past the banding threshold (2048²), the banded beauty PNG is byte for byte the
+    // beauty of the whole-image render that `--aovs` makes.
+    let base = [
+        "render", "graphs/blonde.json", "--hair", "ball", "--strands", "60", "--samples", "1",
+        "--size", "2049x2048",
+    ];
+    let banded = d.join("banded.png");
+    let whole = d.join("whole.png");
+    let mut a = base.to_vec();
+    a.extend(["-o", s(&banded)]);
+    tress_ok(&a);
+    let mut b = base.to_vec();
+    b.extend(["--aovs", "-o", s(&whole)]);
+    tress_ok(&b);
+    assert!(std::fs::read(&banded).unwrap() == std::fs::read(&whole).unwrap());
     std::fs::remove_dir_all(&d).unwrap();
 }
 

@@ -917,6 +917,9 @@ fn fmt_num(v: f64) -> String {
         "∞".into()
     } else if v == f64::NEG_INFINITY {
         "−∞".into()
+    } else if v.abs() >= MAX_MAGNITUDE {
+        // The bound of otherwise unbounded numbers, short.
+        format!("{}{:e}", if v < 0.0 { "−" } else { "" }, v.abs() as f32)
     } else {
         // Shortest f32 form: the defaults come from f32 constants.
         format!("{}", v as f32)

@@ -274,7 +274,7 @@ fn the_markdown_reference_lists_every_node_and_input() {
     );
     assert!(md.contains(&r_intensity), "{md}");
     assert!(
-        md.contains("| `width` | float | 7.5 | 0 … 30 | 0 … ∞ | degrees |"),
+        md.contains("| `width` | float | 7.5 | 0 … 30 | 0 … 1e6 | degrees |"),
         "{md}"
     );
 }

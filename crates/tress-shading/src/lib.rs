@@ -67,7 +67,7 @@ where
     T: Copy + Into<f64> + std::fmt::Display + std::fmt::LowerExp,
 {
     let x: f64 = v.into();
-    if x != 0.0 && x.is_finite() && !(1e-4..1e7).contains(&x.abs()) {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
         format!("{v:e}")
     } else {
         format!("{v}")
