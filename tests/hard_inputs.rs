@@ -433,7 +433,11 @@ fn aov_pngs_are_written_all_or_nothing() {
     assert!(err.contains("shot.trt.png"), "{err}");
     assert_eq!(names(&d), ["shot.trt.png"], "no AOV written, no temporary left");
     std::fs::remove_dir(d.join("shot.trt.png")).unwrap();
+    // A temporary file a killed run left (its process is gone) is removed by the next run.
+    let stale = d.join(".shot.png.tress-tmp-99999999-0");
+    std::fs::write(&stale, b"half an image").unwrap();
     tress_ok(&args);
+    assert!(!stale.exists() || !Path::new("/proc/self").exists());
     assert_eq!(names(&d).len(), tress_render_aov_count());
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -2,7 +2,7 @@
 //! and the autosave recovery file offered back after a crash.
 
 use std::fs;
-use std::io::Write;
+
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
@@ -14,26 +14,7 @@ pub const RECENT_MAX: usize = 10;
 /// Writes `text` to `path` atomically: a temporary file in the same folder, flushed to disk,
 /// then renamed over the target, so an interrupted save never leaves a half-written file.
 pub fn save_atomic(text: &str, path: &Path) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "graph.json".into());
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        drop(f);
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
+    tress_io::write_atomic(path, text.as_bytes())
 }
 
 /// The folder for the editor's own files: `$XDG_CONFIG_HOME/tress`, else `~/.config/tress`.
@@ -58,7 +39,7 @@ impl Config {
     /// Reads the config from `dir`; a missing or unreadable file gives the defaults (the
     /// editor must start whatever state its config is in).
     pub fn load(dir: &Path) -> Config {
-        fs::read_to_string(dir.join("editor.json"))
+        tress_io::read_text_bounded(&dir.join("editor.json"), tress_io::limits::EDITOR_BYTES)
             .ok()
             .and_then(|t| serde_json::from_str(&t).ok())
             .unwrap_or_default()
@@ -119,7 +100,8 @@ impl Recovery {
 
     /// Reads a leftover recovery file, if there is a readable one.
     pub fn read(dir: &Path) -> Option<Recovery> {
-        let text = fs::read_to_string(recovery_path(dir)).ok()?;
+        let text =
+            tress_io::read_text_bounded(&recovery_path(dir), tress_io::limits::EDITOR_BYTES).ok()?;
         serde_json::from_str(&text).ok()
     }
 

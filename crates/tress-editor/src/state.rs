@@ -608,12 +608,19 @@ pub fn unique_id(doc: &Document, base: &str) -> String {
         .unwrap_or_else(|| format!("{stem}_x"))
 }
 
-/// The position stored for `id` in `doc.editor.positions`.
+/// How far from the origin a node may sit, canvas units: a position of 1e38 made egui panic
+/// ("negative desired size") once the canvas transform lost all precision; at 1e6 an f32 still
+/// resolves a sixteenth of a unit.
+pub const MAX_CANVAS_COORD: f32 = 1e6;
+
+/// The position stored for `id` in `doc.editor.positions`, clamped to
+/// ±[`MAX_CANVAS_COORD`] (a non-finite one counts as none).
 pub fn position_of(doc: &Document, id: &str) -> Option<NodePos> {
     let p = doc.editor.get("positions")?.get(id)?.as_array()?;
     let x = p.first()?.as_f64()? as f32;
     let y = p.get(1)?.as_f64()? as f32;
-    (x.is_finite() && y.is_finite()).then_some([x, y])
+    let c = |v: f32| v.clamp(-MAX_CANVAS_COORD, MAX_CANVAS_COORD);
+    (x.is_finite() && y.is_finite()).then_some([c(x), c(y)])
 }
 
 /// Stores a position in `doc.editor.positions`, creating the objects when needed. Positions

@@ -1,11 +1,12 @@
 //! Image files: 8-bit sRGB PNG (with exposure) and single-part multi-channel linear OpenEXR
 //! (read back too, for joining bands), both written
-//! atomically (a temporary file in the same directory, then a rename), so an interrupted
-//! render never leaves a half-written image.
+//! atomically (`tress_io::write_atomic`: a synced temporary file in the same directory renamed
+//! into place, the directory synced), so an interrupted render never leaves a half-written
+//! image.
 
-use std::io::Write;
+
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+
 
 use tress_shading::Rgb;
 
@@ -118,11 +119,7 @@ pub fn write_png_atomic(
     exposure_stops: f32,
 ) -> Result<(), OutputError> {
     let bytes = encode_png(aovs, name, exposure_stops)?;
-    write_atomic(path, |tmp| {
-        let mut f = std::fs::File::create(tmp)?;
-        f.write_all(&bytes)?;
-        f.sync_all()
-    })
+    tress_io::write_atomic(path, &bytes).map_err(|e| OutputError::Io(path.to_path_buf(), e))
 }
 
 /// What an OpenEXR file of tress records besides its pixels: string attributes a pipeline can
@@ -240,11 +237,7 @@ pub fn encode_exr(aovs: &Aovs, info: &ExrInfo) -> Result<Vec<u8>, OutputError> {
 /// Writes the AOVs as an OpenEXR file (see [`encode_exr`]), atomically.
 pub fn write_exr_atomic(path: &Path, aovs: &Aovs, info: &ExrInfo) -> Result<(), OutputError> {
     let bytes = encode_exr(aovs, info)?;
-    write_atomic(path, |tmp| {
-        let mut f = std::fs::File::create(tmp)?;
-        f.write_all(&bytes)?;
-        f.sync_all()
-    })
+    tress_io::write_atomic(path, &bytes).map_err(|e| OutputError::Io(path.to_path_buf(), e))
 }
 
 /// Reorders the attributes of a single-part OpenEXR header by name, in place. The `exr` crate
@@ -306,7 +299,10 @@ pub fn read_exr(path: &Path) -> Result<(Aovs, ExrInfo), OutputError> {
         .all_channels()
         .all_layers()
         .all_attributes()
-        .from_file(path)
+        .from_buffered(std::io::Cursor::new(
+            tress_io::read_bounded(path, tress_io::limits::EXR_BYTES)
+                .map_err(|e| fail(e.to_string()))?,
+        ))
         .map_err(|e| fail(e.to_string()))?;
     if image.layer_data.len() != 1 {
         return Err(fail(format!(
@@ -378,35 +374,6 @@ pub fn read_exr(path: &Path) -> Result<(Aovs, ExrInfo), OutputError> {
         y0: pos.y() as u32,
     };
     Ok((aovs, info))
-}
-
-static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// Writes through `f` into a temporary sibling of `path`, then renames it into place; the
-/// temporary file is removed on failure.
-fn write_atomic(
-    path: &Path,
-    f: impl FnOnce(&Path) -> std::io::Result<()>,
-) -> Result<(), OutputError> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path.file_name().ok_or_else(|| {
-        OutputError::Io(path.to_path_buf(), std::io::Error::other("not a file path"))
-    })?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}-{}",
-        name.to_string_lossy(),
-        std::process::id(),
-        TMP_COUNTER.fetch_add(1, Ordering::Relaxed)
-    ));
-    let r = f(&tmp).and_then(|_| std::fs::rename(&tmp, path));
-    if let Err(e) = r {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(OutputError::Io(path.to_path_buf(), e));
-    }
-    Ok(())
 }
 
 #[cfg(test)]
