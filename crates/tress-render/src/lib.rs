@@ -17,6 +17,7 @@ mod error;
 mod ext;
 mod frame;
 mod geom;
+pub mod limits;
 mod output;
 mod preview;
 mod raster;
