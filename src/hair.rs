@@ -1,19 +1,33 @@
-//! `tress hair generate|info`: procedural grooms to `.hair` files, and `.hair` file summaries.
+//! `tress hair generate|info|convert`: procedural grooms to `.hair` files, summaries of groom
+//! files of every format (`.hair`, `.data`, `.usda`, `.usdc`, `.usdz`), conversion between them.
 
 use crate::error::{CliError, CliResult};
 use clap::{Args, Subcommand, ValueEnum};
 use std::path::PathBuf;
-use tress_hair::{hairfile, GroomParams, HairShape, Style};
+use tress_hair::{groomfile, hairfile, GroomParams, HairShape, Style};
 
 /// The `tress hair` subcommands.
 #[derive(Subcommand)]
 pub enum HairCommand {
     /// Generate a procedural groom and write it as a .hair file.
     Generate(GenerateArgs),
-    /// Describe a .hair file: counts, arrays, bounds.
+    /// Describe a groom file (.hair, .data, .usda, .usdc, .usdz): counts, arrays, bounds, up axis, units.
     Info {
-        /// The .hair file.
+        /// The groom file.
         file: PathBuf,
+        /// USD only: read the BasisCurves at or under this prim path.
+        #[arg(long)]
+        prim: Option<String>,
+    },
+    /// Convert a groom between formats: reads any, writes .hair, .data or .usda (by extension).
+    Convert {
+        /// The groom to read.
+        input: PathBuf,
+        /// The file to write (.hair, .data or .usda).
+        output: PathBuf,
+        /// USD only: read the BasisCurves at or under this prim path.
+        #[arg(long)]
+        prim: Option<String>,
     },
 }
 
@@ -156,8 +170,29 @@ pub fn run(cmd: &HairCommand) -> CliResult<Option<String>> {
                 a.output.display()
             )))
         }
-        HairCommand::Info { file } => hairfile::describe_file(file)
-            .map(Some)
-            .map_err(|e| CliError::new(format!("{}: {e}", file.display()))),
+        HairCommand::Info { file, prim } => {
+            let g = groomfile::read_groom(file, prim.as_deref()).map_err(CliError::new)?;
+            Ok(Some(groomfile::describe(file, &g)))
+        }
+        HairCommand::Convert {
+            input,
+            output,
+            prim,
+        } => {
+            // Check the output's format before reading, so a bad name costs nothing.
+            groomfile::GroomFormat::for_writing(output)
+                .map_err(|e| CliError::new(format!("{}: {e}", output.display())))?;
+            let g = groomfile::read_groom(input, prim.as_deref()).map_err(CliError::new)?;
+            // tress's own unit is the centimetre (the .hair and procedural convention).
+            let mpu = g.meters_per_unit.unwrap_or(0.01);
+            groomfile::write_groom(output, &g.strands, mpu).map_err(CliError::new)?;
+            Ok(Some(format!(
+                "wrote {} strands, {} points ({}) to {}\n",
+                g.strands.strand_count(),
+                g.strands.point_count(),
+                g.format.name(),
+                output.display()
+            )))
+        }
     }
 }

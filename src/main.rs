@@ -67,7 +67,7 @@ enum Command {
     Farm(farm::FarmCommand),
     /// Plot a material's lobes (azimuthal, longitudinal, heat map, dual scattering terms).
     Plot(plot::PlotArgs),
-    /// Generate or inspect hair geometry (.hair files).
+    /// Generate, inspect or convert hair geometry (.hair, .data, USD BasisCurves).
     #[command(subcommand)]
     Hair(hair::HairCommand),
     /// Measure the speed of the shading functions or the renderer, with ratios.

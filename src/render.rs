@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
-use tress_hair::{hairfile, GroomParams, StrandSet};
+use tress_hair::{GroomParams, StrandSet};
 use tress_render::{RenderSettings, Scene};
 
 /// Options of `tress render`.
@@ -16,7 +16,7 @@ use tress_render::{RenderSettings, Scene};
 pub struct RenderArgs {
     /// The material graph.
     pub graph: PathBuf,
-    /// `head` or `ball` (procedural), or a .hair file.
+    /// `head` or `ball` (procedural), or a groom file (.hair, .data, .usda, .usdc, .usdz).
     #[arg(long, default_value = "head")]
     pub hair: String,
     /// Style of a procedural groom.
@@ -212,12 +212,11 @@ pub fn load_hair(
         file => {
             if style.is_some() || strands.is_some() {
                 return Err(CliError::new(
-                    "--style and --strands apply to procedural hair (head, ball), not to a .hair file",
+                    "--style and --strands apply to procedural hair (head, ball), not to a groom file",
                 ));
             }
-            let strands = hairfile::read_file(Path::new(file))
-                .map_err(|e| CliError::new(format!("{file}: {e}")))?;
-            return Ok((strands, None));
+            let g = tress_hair::read_groom(Path::new(file), None).map_err(CliError::new)?;
+            return Ok((g.strands, None));
         }
     };
     if params.strands == 0 {
