@@ -66,6 +66,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
                 t: row.t,
                 root_uv: row.root_uv,
                 position: glam::Vec3::ZERO,
+                ..Default::default()
             };
             // The output node fixes the model for every point, so the header is known up front.
             let probe = compiled.material_at(&ShadingContext {
@@ -73,6 +74,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
                 t: 0.0,
                 root_uv: glam::Vec2::ZERO,
                 position: glam::Vec3::ZERO,
+                ..Default::default()
             });
             out.push_str(&match probe {
                 Material::Afc(_) => afc_header(args),

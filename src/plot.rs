@@ -72,6 +72,7 @@ fn graph_material(path: &Path) -> CliResult<Material> {
             t: 0.5,
             root_uv: glam::Vec2::splat(0.5),
             position: glam::Vec3::ZERO,
+            ..Default::default()
         }),
     })
 }

@@ -157,3 +157,80 @@ fn bad_grooms_are_one_located_error_and_write_nothing() {
     let err = tress_err(&["hair", "info", lying.to_str().unwrap(), "--prim", "/x"]);
     assert!(err.contains("--prim applies to USD"), "{err}");
 }
+
+/// A groom's own colors reach the graph: `strand_color` drives the lobe colors, so a red and a
+/// blue strand (USD uniform displayColor) render red and blue with `graphs/groom_color.json`.
+#[test]
+fn groom_colors_drive_the_strand_color_node() {
+    let d = out_dir("color");
+    let f = d.join("two.usda");
+    // Many strands per side so the color fills pixels.
+    let mut counts = Vec::new();
+    let mut all = Vec::new();
+    let mut colors = Vec::new();
+    for (side, x0) in [(0, -1.5f32), (1, 0.5)] {
+        for j in 0..40 {
+            let x = x0 + j as f32 * 0.025;
+            counts.push("8".to_string());
+            for k in 0..8 {
+                all.push(format!(
+                    "({x}, {}, {})",
+                    4.0 - k as f32,
+                    (j % 5) as f32 * 0.02
+                ));
+            }
+            colors.push(if side == 0 {
+                "(0.9, 0.05, 0.05)"
+            } else {
+                "(0.05, 0.05, 0.9)"
+            });
+        }
+    }
+    std::fs::write(
+        &f,
+        format!(
+            "#usda 1.0\n(\n    upAxis = \"Y\"\n)\ndef BasisCurves \"hair\"\n{{\n    uniform token type = \"linear\"\n    int[] curveVertexCounts = [{}]\n    point3f[] points = [{}]\n    float[] widths = [0.02] (\n        interpolation = \"constant\"\n    )\n    color3f[] primvars:displayColor = [{}] (\n        interpolation = \"uniform\"\n    )\n}}\n",
+            counts.join(", "),
+            all.join(", "),
+            colors.join(", ")
+        ),
+    )
+    .unwrap();
+    // Red over blue, per side: the groom's colors, against a graph that ignores them.
+    let ratios = |graph: &str| {
+        let png = d.join("c.png");
+        tress_ok(&[
+            "render",
+            graph,
+            "--hair",
+            f.to_str().unwrap(),
+            "--size",
+            "64x64",
+            "--samples",
+            "2",
+            "-o",
+            png.to_str().unwrap(),
+        ]);
+        let img = image::open(&png).unwrap().to_rgb8();
+        let (w, h) = img.dimensions();
+        let bg = *img.get_pixel(0, 0);
+        let mut sums = [[0f64; 3]; 2];
+        for y in 0..h {
+            for x in 0..w {
+                let p = img.get_pixel(x, y);
+                let side = usize::from(x >= w / 2);
+                for c in 0..3 {
+                    sums[side][c] += (f64::from(p[c]) - f64::from(bg[c])).max(0.0);
+                }
+            }
+        }
+        [sums[0][0] / sums[0][2], sums[1][0] / sums[1][2]]
+    };
+    let own = ratios("graphs/groom_color.json");
+    assert!(own[0] / own[1] > 1.5, "left redder than right: {own:?}");
+    let fixed = ratios("graphs/red.json");
+    assert!(
+        (fixed[0] / fixed[1] - 1.0).abs() < 0.05,
+        "same look both sides: {fixed:?}"
+    );
+}

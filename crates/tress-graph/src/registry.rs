@@ -743,6 +743,19 @@ static NODE_TYPES: &[NodeType] = &[
         ],
     },
     NodeType {
+        name: "strand_color",
+        category: "map",
+        doc: "The groom's own color at the point: the colors a `.hair` file stores or a USD \
+              groom's `displayColor` (white when the groom has none), so the groom's \
+              variation can drive a lobe color.",
+        inputs: &[],
+        outputs: &[out(
+            "color",
+            PortType::Color,
+            "the groom's linear RGB color here (white without one)",
+        )],
+    },
+    NodeType {
         name: "texture",
         category: "map",
         doc: "A painted map: a PNG image (path relative to the graph file) looked up by the \

@@ -54,6 +54,7 @@ fn strands() -> Vec<Vec<ShadingContext>> {
                 t: k as f32 / 10.0 - 0.05,
                 root_uv,
                 position: Vec3::new(k as f32, s as f32, 0.5),
+                ..Default::default()
             })
             .collect()
     }));

@@ -110,6 +110,18 @@ impl<'a> Hair<'a> {
         r[i] + (r[i + 1] - r[i]) * u
     }
 
+    /// The groom's own color at parameter `u` of segment `s` (white when it has none).
+    #[inline]
+    pub fn color_on(&self, s: usize, u: f32) -> Vec3 {
+        match &self.set.colors {
+            Some(c) => {
+                let i = self.prep.seg_point[s] as usize;
+                c[i].lerp(c[i + 1], u)
+            }
+            None => Vec3::ONE,
+        }
+    }
+
     /// Position, tangent, strand id, t along the strand and root UV at parameter `u` of
     /// segment `s`.
     #[inline]

@@ -481,6 +481,7 @@ pub(crate) fn gather_tile(
                             t,
                             root_uv: uv,
                             position: pos,
+                            color: p.hair.color_on(f.seg as usize, f.u),
                         },
                         wo_fiber: to_frame(&frame, wo),
                         h: f.h,

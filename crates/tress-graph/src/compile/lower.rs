@@ -183,6 +183,11 @@ impl<'a, 'd> Compiler<'a, 'd> {
                 deps |= DEP_POINT | DEP_STRAND;
                 Op::Info { dst }
             }
+            "strand_color" => {
+                // Per point: USD vertex colors vary along a strand.
+                deps |= DEP_POINT | DEP_STRAND;
+                Op::GroomColor { dst }
+            }
             "strand_gradient" => {
                 deps |= DEP_POINT;
                 Op::Gradient {

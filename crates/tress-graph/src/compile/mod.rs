@@ -42,8 +42,8 @@ pub use material::{CompiledMaterial, MaterialInput, MaterialScratch, StrandValue
 
 use glam::{Vec2, Vec3};
 
-/// The shading context a graph may depend on (pinned by issue 4).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The shading context a graph may depend on (pinned by issue 4; `color` added by issue 15).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadingContext {
     /// Strand id (seeds per-strand randomness).
     pub strand: u32,
@@ -53,6 +53,22 @@ pub struct ShadingContext {
     pub root_uv: Vec2,
     /// World position of the shading point.
     pub position: Vec3,
+    /// The groom's own linear RGB color at this point (`.hair` colors, USD `displayColor`),
+    /// read by the `strand_color` node; white when the groom has none.
+    pub color: Vec3,
+}
+
+impl Default for ShadingContext {
+    /// Strand 0 at its root, root UV (0, 0), at the origin, white.
+    fn default() -> Self {
+        ShadingContext {
+            strand: 0,
+            t: 0.0,
+            root_uv: Vec2::ZERO,
+            position: Vec3::ZERO,
+            color: Vec3::ONE,
+        }
+    }
 }
 
 /// Glint angles from `glint_noise` are rounded to this step (degrees) so that the dual

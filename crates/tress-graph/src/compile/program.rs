@@ -64,6 +64,10 @@ pub(super) enum Op {
     Info {
         dst: u16,
     },
+    /// The groom's color at the point (`ShadingContext::color`).
+    GroomColor {
+        dst: u16,
+    },
     Gradient {
         dst: u16,
         root: R,
@@ -286,6 +290,7 @@ pub(super) fn run<const N: usize>(
     textures: &[Arc<Texture>],
 ) {
     match *op {
+        Op::GroomColor { dst } => put(regs, dst, 0, Vec3A::from(ctx.color)),
         Op::Info { dst } => {
             put(regs, dst, 0, splat(ctx.t));
             put(regs, dst, 1, splat(ctx.root_uv.x));
@@ -453,6 +458,7 @@ pub(super) fn run<const N: usize>(
 pub(super) fn operands(op: &mut Op) -> (Vec<&mut R>, &mut u16, usize) {
     match op {
         Op::Info { dst } => (vec![], dst, 3),
+        Op::GroomColor { dst } => (vec![], dst, 1),
         Op::Gradient {
             dst,
             root,
@@ -508,6 +514,7 @@ pub(super) fn rebase(op: Op, base: u16) -> Op {
     let mut op = op;
     match &mut op {
         Op::Info { dst }
+        | Op::GroomColor { dst }
         | Op::Gradient { dst, .. }
         | Op::StrandRandom { dst, .. }
         | Op::Texture { dst, .. }

@@ -155,6 +155,8 @@ pub(super) fn analyze(ops: &[Op], init: &[Vec3A]) -> Vec<Option<Range>> {
         let g = |x: R| r.get(x.0 as usize).copied().flatten();
         let (dst, outs): (u16, Vec<Option<Range>>) = match *op {
             Op::Info { dst } => (dst, vec![Some(unit); 3]),
+            // A groom's colors are whatever the file holds.
+            Op::GroomColor { dst } => (dst, vec![None]),
             Op::Gradient {
                 dst,
                 root,
