@@ -462,6 +462,9 @@ pub struct Scene {
     pub head: Option<Ellipsoid>,
     /// Diffuse albedo of the head, linear RGB (the scene file's `head.color`).
     pub head_color: Rgb,
+    /// The environment light, if any: its sampled directional lights are the last
+    /// `environment.sampled` entries of `lights` (see [`Scene::set_environment`]).
+    pub environment: Option<crate::envmap::Environment>,
 }
 
 /// Diffuse albedo of the head when the scene names none: a neutral 0.5 grey (linear), the
@@ -481,7 +484,23 @@ impl Scene {
             background: DEFAULT_BACKGROUND,
             head,
             head_color: DEFAULT_HEAD_COLOR,
+            environment: None,
         })
+    }
+
+    /// Replaces the environment light (None removes it): drops the previous environment's
+    /// sampled lights from `lights` and appends the new one's.
+    pub fn set_environment(&mut self, env: Option<crate::envmap::Environment>) {
+        if let Some(old) = &self.environment {
+            let keep = self.lights.len().saturating_sub(old.sampled);
+            self.lights.truncate(keep);
+        }
+        self.environment = env.map(|mut e| {
+            let lights = e.sample_lights();
+            e.sampled = lights.len();
+            self.lights.extend(lights);
+            e
+        });
     }
 
     /// The scene seen from `angle_deg` further around the camera's up axis: the camera and every
@@ -515,9 +534,15 @@ impl Scene {
                 ..*l
             })
             .collect();
+        // The environment turns with its lights (about +y: exact for the usual y-up camera).
+        let environment = self.environment.clone().map(|mut e| {
+            e.rotation_deg += angle_deg * axis.y.signum();
+            e
+        });
         Scene {
             camera: self.camera.orbit(angle_deg),
             lights,
+            environment,
             ..self.clone()
         }
     }
@@ -575,6 +600,29 @@ impl Scene {
         if let Some(a) = spec.orbit_deg {
             camera = camera.orbit(a);
         }
+        let environment = match &spec.environment {
+            None => None,
+            Some(e) => Some(
+                e.load(origin)
+                    .map_err(|m| err(format!("environment: {m}")))?,
+            ),
+        };
+        let show_env = match &spec.background {
+            Some(BackgroundSpec::Named(n)) if n == "environment" => {
+                if environment.is_none() {
+                    return Err(err(
+                        "background \"environment\" needs an \"environment\" in the scene".into(),
+                    ));
+                }
+                true
+            }
+            Some(BackgroundSpec::Named(n)) => {
+                return Err(err(format!(
+                    "background {n:?}: expected [r, g, b] or \"environment\""
+                )))
+            }
+            _ => false,
+        };
         let mut lights = match &spec.preset {
             Some(p) => light_preset(p, bounds).ok_or_else(|| {
                 err(format!(
@@ -584,7 +632,8 @@ impl Scene {
             None => Vec::new(),
         };
         lights.extend(spec.lights.iter().copied());
-        if spec.preset.is_none() && spec.lights.is_empty() {
+        // An environment with neither preset nor lights is the only light.
+        if spec.preset.is_none() && spec.lights.is_empty() && environment.is_none() {
             lights = light_preset("three_point", bounds).expect("preset exists");
         }
         let (head, head_color) = match spec.head {
@@ -604,25 +653,39 @@ impl Scene {
                 (ellipsoid, h.color)
             }
         };
-        let scene = Scene {
+        let mut scene = Scene {
             camera,
             lights,
-            background: spec.background.unwrap_or(DEFAULT_BACKGROUND),
+            background: match spec.background {
+                Some(BackgroundSpec::Color(c)) => c,
+                Some(BackgroundSpec::Named(_)) => Rgb::ZERO,
+                None => DEFAULT_BACKGROUND,
+            },
             head,
             head_color: head_color.unwrap_or(DEFAULT_HEAD_COLOR),
+            environment: None,
         };
+        scene.set_environment(environment.map(|mut e| {
+            e.background = show_env;
+            e
+        }));
         scene.validate().map_err(err)?;
         Ok(scene)
     }
 
     /// The scene as a JSON scene file (every part explicit).
     pub fn to_json_pretty(&self) -> String {
+        let own = self.lights.len() - self.environment.as_ref().map_or(0, |e| e.sampled);
         let spec = SceneFile {
             camera: Some(self.camera),
             orbit_deg: None,
             preset: None,
-            lights: self.lights.clone(),
-            background: Some(self.background),
+            lights: self.lights[..own].to_vec(),
+            environment: self.environment.as_ref().map(EnvironmentSpec::of),
+            background: Some(match &self.environment {
+                Some(e) if e.background => BackgroundSpec::Named("environment".into()),
+                _ => BackgroundSpec::Color(self.background),
+            }),
             head: match self.head {
                 Some(e) => HeadSpec::Given(HeadObject {
                     center: Some(e.center),
@@ -672,9 +735,80 @@ struct SceneFile {
     #[serde(default)]
     lights: Vec<Light>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    background: Option<Rgb>,
+    environment: Option<EnvironmentSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    background: Option<BackgroundSpec>,
     #[serde(default)]
     head: HeadSpec,
+}
+
+/// `"background"`: a linear RGB color, or `"environment"` (the environment map behind the hair).
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum BackgroundSpec {
+    Color(Rgb),
+    Named(String),
+}
+
+/// `"environment"`: a lat-long map file (relative to the scene file), its radiance scale, its
+/// turn about +y and how many directional lights it is sampled into.
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentSpec {
+    file: String,
+    #[serde(default = "one")]
+    intensity: f32,
+    #[serde(default)]
+    rotation_deg: f32,
+    #[serde(default = "default_env_lights")]
+    lights: usize,
+}
+
+fn default_env_lights() -> usize {
+    crate::envmap::DEFAULT_ENV_LIGHTS
+}
+
+impl EnvironmentSpec {
+    fn of(e: &crate::envmap::Environment) -> EnvironmentSpec {
+        EnvironmentSpec {
+            file: e.file.clone(),
+            intensity: e.intensity,
+            rotation_deg: e.rotation_deg,
+            lights: e.lights,
+        }
+    }
+
+    /// Reads the map, the file resolved against the scene file's folder (`origin`).
+    fn load(&self, origin: &str) -> Result<crate::envmap::Environment, String> {
+        if !(self.intensity.is_finite() && self.intensity >= 0.0) {
+            return Err(format!(
+                "intensity {} must be finite and ≥ 0",
+                self.intensity
+            ));
+        }
+        if !self.rotation_deg.is_finite() {
+            return Err(format!("rotation_deg {} is not finite", self.rotation_deg));
+        }
+        if !(1..=64).contains(&self.lights) {
+            return Err(format!("lights {} must be 1..64", self.lights));
+        }
+        let given = std::path::Path::new(&self.file);
+        let path = match std::path::Path::new(origin).parent() {
+            Some(dir) if given.is_relative() => dir.join(given),
+            _ => given.to_path_buf(),
+        };
+        let map =
+            crate::envmap::EnvMap::read(&path).map_err(|m| format!("{}: {m}", path.display()))?;
+        Ok(crate::envmap::Environment {
+            file: path.to_string_lossy().into_owned(),
+            map: std::sync::Arc::new(map),
+            intensity: self.intensity,
+            rotation_deg: self.rotation_deg,
+            lights: self.lights,
+            sampled: 0,
+            background: false,
+        })
+    }
 }
 
 /// `"head"`: absent = the groom's head, `null` or `false` = none, an object = this ellipsoid

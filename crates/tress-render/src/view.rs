@@ -293,7 +293,7 @@ pub(crate) fn render_view(
     }
     let (outs, points): (Vec<TileOut>, Vec<Option<TilePoints>>) =
         tiles.into_iter().flatten().unzip();
-    let aovs = match rows {
+    let mut aovs = match rows {
         Some((y0, y1)) => {
             let top = (ty_lo * tile) as u32;
             let bottom = ((ty_hi * tile) as u32).min(height);
@@ -301,6 +301,8 @@ pub(crate) fn render_view(
         }
         None => assemble_tiles(width, height, p.scene.background, &outs),
     };
+    let first_row = rows.map_or(0, |(y0, _)| y0);
+    crate::envmap::composite_background(&mut aovs, p.scene, width, height, first_row);
     ph.mark("assemble");
     let kept = keep.then(|| ViewPoints {
         width,
@@ -349,7 +351,8 @@ pub(crate) fn shade_view(
         .collect::<Option<_>>()
         .ok_or(RenderError::Cancelled)?;
     ph.mark("shade");
-    let aovs = assemble_tiles(v.width, v.height, p.scene.background, &outs);
+    let mut aovs = assemble_tiles(v.width, v.height, p.scene.background, &outs);
+    crate::envmap::composite_background(&mut aovs, p.scene, v.width, v.height, 0);
     ph.mark("assemble");
     Ok(aovs)
 }

@@ -20,6 +20,7 @@ fn orbit_rig_turns_camera_and_lights_together() {
         background: Vec3::ZERO,
         head: None,
         head_color: tress_render::DEFAULT_HEAD_COLOR,
+        environment: None,
     };
     let turned = scene.orbit_rig(150.0);
     assert!(
