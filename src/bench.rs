@@ -20,6 +20,9 @@ pub enum BenchKind {
     Render,
     /// The renderer's final-frame workload (1024², 100k strands × 24 segments, three lights).
     Final,
+    /// Environment light: the preview after a light change and the final frame, each beside
+    /// its three-light twin.
+    Environment,
 }
 
 /// pbrt-v3's `HairBSDF::f()` on this machine (shared/reference/README.md), for the ratio target.
@@ -78,6 +81,8 @@ pub fn run(kind: BenchKind) -> CliResult<String> {
         BenchKind::Shading => Ok(shading()),
         BenchKind::Render => tress_render::bench::bench_report(5)
             .map_err(|e| crate::error::CliError::new(format!("bench render: {e}"))),
+        BenchKind::Environment => tress_render::envbench::env_report(3)
+            .map_err(|e| crate::error::CliError::new(format!("bench environment: {e}"))),
         BenchKind::Final => {
             let fail = |e: tress_render::RenderError| {
                 crate::error::CliError::new(format!("bench final: {e}"))

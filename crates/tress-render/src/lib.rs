@@ -13,6 +13,7 @@
 mod aovs;
 pub mod bench;
 mod dom;
+pub mod envbench;
 pub mod envmap;
 mod error;
 mod ext;
