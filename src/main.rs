@@ -8,6 +8,7 @@ mod dirs_csv;
 mod error;
 mod eval;
 mod farm;
+mod fit;
 mod hair;
 mod json_params;
 mod merge;
@@ -65,6 +66,8 @@ enum Command {
     /// Split a render into farm tasks: a Slurm batch script, or one command per task.
     #[command(subcommand)]
     Farm(farm::FarmCommand),
+    /// Fit artist friendly controls to a physical material or a reference image.
+    Fit(fit::FitArgs),
     /// Plot a material's lobes (azimuthal, longitudinal, heat map, dual scattering terms).
     Plot(plot::PlotArgs),
     /// Generate or inspect hair geometry (.hair files).
@@ -106,6 +109,7 @@ fn run(cli: Cli) -> CliResult<Option<String>> {
         Command::Render(args) => render::run(&args).map(|()| None),
         Command::Merge(args) => merge::run(&args).map(|()| None),
         Command::Farm(cmd) => farm::run(&cmd).map(Some),
+        Command::Fit(args) => fit::run(&args).map(Some),
         Command::Plot(args) => plot::run(&args).map(|()| None),
         Command::Hair(cmd) => hair::run(&cmd),
         Command::Bench { what } => bench::run(what).map(Some),

@@ -105,7 +105,22 @@ pub fn run(a: &PlotArgs) -> CliResult {
         height: a.size.1,
         ..PlotOptions::default()
     };
-    let png = tress_plot::plot_png(&material, compare.as_ref(), &opts)
+    let mut layout = tress_plot::layout(&material, compare.as_ref(), &opts)
+        .map_err(|e| CliError::new(format!("plot: {e}")))?;
+    if let (Material::Afc(afc), Some(Material::Physical { params, .. })) = (&material, &compare) {
+        // The residual of the overlay: the fit's measure (tress-fit), over every direction
+        // pair, not only the ones this plot shows.
+        let e = tress_fit::PhysicalTarget::new(params).error_of_afc(&afc.single);
+        layout.title = format!(
+            "{} · rel. L2 error {:.3} (R {:.2}, TT {:.2}, TRT+G {:.2})",
+            layout.title, e.total, e.lobes[0], e.lobes[1], e.lobes[2]
+        );
+    }
+    let png = tress_plot::render_layout(&layout)
+        .and_then(|pm| {
+            pm.encode_png()
+                .map_err(|e| tress_plot::PlotError::Encode(e.to_string()))
+        })
         .map_err(|e| CliError::new(format!("plot: {e}")))?;
     write_atomic(&a.output, &png)
 }

@@ -1,0 +1,16 @@
+//! tress-fit: fits the artist friendly controls (AFC) to a physical material or to a
+//! reference image.
+//!
+//! - [`physical`]: every control of the four AFC lobes fitted to the h-averaged physical
+//!   response on a fixed, solid-angle weighted quadrature of direction pairs ([`quadrature`]),
+//!   by Levenberg–Marquardt with the analytic Jacobian of [`model`]; the documented error is
+//!   the relative L2 norm of the difference in linear RGB.
+//!
+//! No UI and no files: values in, values out (the command line and the editor do the I/O).
+
+pub mod graphdoc;
+pub mod model;
+pub mod physical;
+pub mod quadrature;
+
+pub use physical::{fit_physical, FitError, FitFailure, PhysicalFit, PhysicalTarget};
