@@ -100,10 +100,10 @@ fn plan(f: &FarmArgs) -> CliResult<Plan> {
                 r.output.display()
             )));
         }
-        if n == 0 || n > r.size.1 {
+        if n == 0 || n > r.view.size.1 {
             return Err(CliError::new(format!(
                 "--tiles {n}: must be in 1..={} (the image's rows)",
-                r.size.1
+                r.view.size.1
             )));
         }
     }

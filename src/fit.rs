@@ -17,6 +17,24 @@ pub struct FitArgs {
     /// With --physical: also write a `dual_scattering` node.
     #[arg(long, requires = "physical")]
     pub multiple: bool,
+    /// Fit to this reference image: .exr (linear) or .png (sRGB, at --exposure), the size of
+    /// the render.
+    #[arg(long, value_name = "IMAGE", requires = "graph")]
+    pub target: Option<PathBuf>,
+    /// With --target: the graph to start from (its structure and maps are kept).
+    #[arg(long, value_name = "START.json")]
+    pub graph: Option<PathBuf>,
+    /// With --target: the inputs to fit, `node.input` by node id (default: every lobe's
+    /// color, intensity, shift and width, the glint intensity, the dual-scattering colors and
+    /// intensities).
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub params: Option<Vec<String>>,
+    /// With --target: stop after this many seconds, keeping the best graph so far.
+    #[arg(long, value_name = "SECONDS", default_value_t = 110.0)]
+    pub time_limit: f64,
+    /// With --target: the render options, exactly `tress render`'s.
+    #[command(flatten)]
+    pub view: crate::render::ViewArgs,
     /// Output graph (.json).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -87,8 +105,13 @@ fn check_json_output(path: &Path) -> CliResult {
 /// Runs `tress fit`; returns the report printed on stdout.
 pub fn run(a: &FitArgs) -> CliResult<String> {
     check_json_output(&a.output)?;
+    if let Some(target) = &a.target {
+        return run_image(a, target);
+    }
     let Some(phys_path) = &a.physical else {
-        return Err(CliError::new("tress fit: give --physical PHYS.json"));
+        return Err(CliError::new(
+            "tress fit: give --physical PHYS.json, or --target IMAGE --graph START.json",
+        ));
     };
     let (params, multiple, name) = physical_material(phys_path)?;
     let start = std::time::Instant::now();
@@ -118,5 +141,153 @@ pub fn run(a: &FitArgs) -> CliResult<String> {
         e.lobes[2],
         s.total,
         e.total,
+    ))
+}
+
+/// Reads a target image: EXR as linear, PNG as sRGB; NaN or infinite pixels are an error.
+fn read_target(path: &Path, exposure_stops: f32) -> CliResult<tress_fit::image::ImageTarget> {
+    use tress_fit::image::{ImageTarget, TargetSpace};
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let space = match ext.as_deref() {
+        Some("exr") => TargetSpace::Linear,
+        Some("png") => TargetSpace::Srgb { exposure_stops },
+        _ => {
+            return Err(CliError::new(format!(
+                "{}: the target must be .exr (linear) or .png (sRGB)",
+                path.display()
+            )))
+        }
+    };
+    let fail = |e: String| CliError::new(format!("{}: cannot read the image: {e}", path.display()));
+    let img = image::ImageReader::open(path)
+        .map_err(|e| fail(e.to_string()))?
+        .with_guessed_format()
+        .map_err(|e| fail(e.to_string()))?
+        .decode()
+        .map_err(|e| fail(e.to_string()))?;
+    let (width, height) = (img.width(), img.height());
+    let pixels: Vec<[f32; 3]> = match space {
+        TargetSpace::Linear => img.to_rgb32f().pixels().map(|p| p.0).collect(),
+        TargetSpace::Srgb { .. } => img
+            .to_rgb8()
+            .pixels()
+            .map(|p| p.0.map(|v| v as f32 / 255.0))
+            .collect(),
+    };
+    if let Some(i) = pixels.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
+        return Err(CliError::new(format!(
+            "{}: pixel ({}, {}) is not finite (NaN or infinite)",
+            path.display(),
+            i as u32 % width,
+            i as u32 / width
+        )));
+    }
+    Ok(ImageTarget {
+        width,
+        height,
+        pixels,
+        space,
+    })
+}
+
+/// Raised by Ctrl-C: the image fit stops and writes the best graph so far.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// `tress fit --target`.
+fn run_image(a: &FitArgs, target_path: &Path) -> CliResult<String> {
+    use std::io::IsTerminal;
+    let Some(graph) = &a.graph else {
+        return Err(CliError::new("--target needs --graph START.json"));
+    };
+    if !(a.time_limit.is_finite() && a.time_limit > 0.0) {
+        return Err(CliError::new(format!(
+            "--time-limit {}: must be a positive number of seconds",
+            a.time_limit
+        )));
+    }
+    let doc = tress_graph::load_file(graph)
+        .map_err(|d| CliError::new(d.to_string().trim_end().to_string()))?;
+    compile_graph(graph)?;
+    let params = tress_fit::image::select_params(&doc, a.params.as_deref())
+        .map_err(|e| CliError::new(format!("{}: {e}", graph.display())))?;
+    let target = read_target(target_path, a.view.exposure)?;
+    let (strands, scene, settings) = a.view.load()?;
+    if (target.width, target.height) != (settings.width, settings.height) {
+        return Err(CliError::new(format!(
+            "{}: the target is {}x{} but --size is {}x{}",
+            target_path.display(),
+            target.width,
+            target.height,
+            settings.width,
+            settings.height
+        )));
+    }
+    let base_dir = graph
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    // Ctrl-C raises the flag (a second handler install, in tests calling run twice, is harmless
+    // to ignore: the first one already raises the same flag).
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed));
+    let terminal = std::io::stderr().is_terminal();
+    let mut progress = |p: &tress_fit::image::Progress| {
+        if terminal {
+            eprint!(
+                "\riteration {:>3}  images {:>4}  RMSE {:.5} (start {:.5})  {:.1} s   ",
+                p.iteration,
+                p.evaluations,
+                p.best_rmse,
+                p.start_rmse,
+                p.elapsed.as_secs_f64()
+            );
+        }
+    };
+    let fit = tress_fit::image::fit_image(
+        &doc,
+        base_dir,
+        &tress_fit::image::View {
+            scene: &scene,
+            hair: &strands,
+            settings: &settings,
+        },
+        &target,
+        &params,
+        tress_fit::image::ImageFitOptions {
+            time_limit: std::time::Duration::from_secs_f64(a.time_limit),
+            cancel: &INTERRUPTED,
+            progress: &mut progress,
+        },
+    )
+    .map_err(|e| CliError::new(format!("{}: {e}", graph.display())))?;
+    if terminal {
+        eprintln!();
+    }
+    let mut out = fit.doc.clone();
+    if !out.name.is_empty() {
+        out.name = format!("{} fitted to {}", out.name, target_path.display());
+    }
+    write_atomic(&a.output, out.to_json_pretty().as_bytes())?;
+    let why = if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
+        " (interrupted: the best so far)"
+    } else if fit.stopped {
+        " (stopped at the time limit: the best so far)"
+    } else {
+        ""
+    };
+    Ok(format!(
+        "fitted {} parameters of {} to {}{why}\nRMSE {:.5} -> {:.5} ({:.3} of the start), {} iterations, {} images, {:.1} s\nwrote {}\n",
+        params.len(),
+        graph.display(),
+        target_path.display(),
+        fit.start_rmse,
+        fit.rmse,
+        fit.rmse / fit.start_rmse,
+        fit.iterations,
+        fit.evaluations,
+        fit.elapsed.as_secs_f64(),
+        a.output.display()
     ))
 }

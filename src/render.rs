@@ -16,6 +16,44 @@ use tress_render::{RenderSettings, Scene};
 pub struct RenderArgs {
     /// The material graph.
     pub graph: PathBuf,
+    /// What image is made: the hair, scene, lights, camera, size and samples (shared with
+    /// `tress fit --target`, so a fit sees exactly the image a render makes).
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Render a turntable of FRAMES frames (a full turn), numbered from --first-frame; the
+    /// files are named by the `#` run (or `%04d`) of -o, or get `.FFFF` before the extension.
+    #[arg(long, value_name = "FRAMES")]
+    pub turntable: Option<u32>,
+    /// Number of the first frame of the sequence.
+    #[arg(long, value_name = "F", default_value_t = DEFAULT_FIRST_FRAME)]
+    pub first_frame: u32,
+    /// What a turntable turns: `object` (camera and lights orbit together: the groom turns in
+    /// fixed lighting) or `lights` (the lights orbit a fixed camera and groom).
+    #[arg(long, value_enum, default_value = "object")]
+    pub turntable_mode: TurntableMode,
+    /// Render only these frames of the sequence: `A-B`, `A-B,C`, `C` (each byte-identical to
+    /// the same frame of the whole sequence).
+    #[arg(long, value_name = "A-B,C", value_parser = parse_frames)]
+    pub frames: Option<FrameList>,
+    /// Render only horizontal band K of N (1-based, top first) into an EXR whose data window
+    /// is that band; `tress merge` joins the bands.
+    #[arg(long, value_name = "K/N", value_parser = parse_tile)]
+    pub tile: Option<TileArg>,
+    /// No progress output (a progress bar is shown only on a terminal anyway).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+    /// Also write every AOV (PNG: one file per AOV, OUT.<aov>.png; EXR: always all layers).
+    #[arg(long)]
+    pub aovs: bool,
+    /// Output file, .png or .exr; `#` runs (`shot.####.exr`) or `%04d` take the frame number.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+}
+
+/// The options that decide what a render shows (everything but the graph, the sequence, the
+/// band and the output).
+#[derive(Args, Clone)]
+pub struct ViewArgs {
     /// `head` or `ball` (procedural), or a .hair file.
     #[arg(long, default_value = "head")]
     pub hair: String,
@@ -50,34 +88,46 @@ pub struct RenderArgs {
     /// Exposure in stops (PNG only; EXR stays linear).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
-    /// Render a turntable of FRAMES frames (a full turn), numbered from --first-frame; the
-    /// files are named by the `#` run (or `%04d`) of -o, or get `.FFFF` before the extension.
-    #[arg(long, value_name = "FRAMES")]
-    pub turntable: Option<u32>,
-    /// Number of the first frame of the sequence.
-    #[arg(long, value_name = "F", default_value_t = DEFAULT_FIRST_FRAME)]
-    pub first_frame: u32,
-    /// What a turntable turns: `object` (camera and lights orbit together: the groom turns in
-    /// fixed lighting) or `lights` (the lights orbit a fixed camera and groom).
-    #[arg(long, value_enum, default_value = "object")]
-    pub turntable_mode: TurntableMode,
-    /// Render only these frames of the sequence: `A-B`, `A-B,C`, `C` (each byte-identical to
-    /// the same frame of the whole sequence).
-    #[arg(long, value_name = "A-B,C", value_parser = parse_frames)]
-    pub frames: Option<FrameList>,
-    /// Render only horizontal band K of N (1-based, top first) into an EXR whose data window
-    /// is that band; `tress merge` joins the bands.
-    #[arg(long, value_name = "K/N", value_parser = parse_tile)]
-    pub tile: Option<TileArg>,
-    /// No progress output (a progress bar is shown only on a terminal anyway).
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
-    /// Also write every AOV (PNG: one file per AOV, OUT.<aov>.png; EXR: always all layers).
-    #[arg(long)]
-    pub aovs: bool,
-    /// Output file, .png or .exr; `#` runs (`shot.####.exr`) or `%04d` take the frame number.
-    #[arg(short = 'o', long = "output")]
-    pub output: PathBuf,
+}
+
+impl ViewArgs {
+    /// The strands, scene (with `--orbit` applied) and settings these options describe, each
+    /// checked, with a located error otherwise.
+    pub fn load(&self) -> CliResult<(StrandSet, Scene, RenderSettings)> {
+        let (strands, head) = load_hair(&self.hair, self.style, self.strands, self.seed)?;
+        let mut scene = build_scene(
+            self.scene.as_deref(),
+            self.lights.as_deref(),
+            &strands,
+            head,
+        )?;
+        let default_orbit = if self.hair == "head" && self.scene.is_none() {
+            DEFAULT_HEAD_ORBIT_DEG
+        } else {
+            0.0
+        };
+        let orbit = self.orbit_deg.unwrap_or(default_orbit);
+        if !orbit.is_finite() {
+            return Err(CliError::new(format!(
+                "--orbit {orbit}: must be a finite angle"
+            )));
+        }
+        if orbit != 0.0 {
+            scene = scene.orbit_rig(orbit);
+        }
+        let settings = RenderSettings {
+            width: self.size.0,
+            height: self.size.1,
+            samples: self.samples,
+            threads: self.threads,
+            seed: self.seed,
+            exposure: self.exposure,
+        };
+        settings
+            .validate()
+            .map_err(|e| CliError::new(e.to_string()))?;
+        Ok((strands, scene, settings))
+    }
 }
 
 /// Pipelines number frames from 1001 (frames before it are left for handles and pre-roll).
@@ -398,33 +448,33 @@ pub fn canonical_args(a: &RenderArgs) -> Vec<String> {
     let mut v: Vec<String> = vec![
         a.graph.display().to_string(),
         "--hair".into(),
-        a.hair.clone(),
+        a.view.hair.clone(),
     ];
     let mut opt = |k: &str, val: String| {
         v.push(k.into());
         v.push(val);
     };
-    if let Some(s) = a.style {
+    if let Some(s) = a.view.style {
         let name = clap::ValueEnum::to_possible_value(&s).map(|p| p.get_name().to_string());
         opt("--style", name.unwrap_or_default());
     }
-    if let Some(n) = a.strands {
+    if let Some(n) = a.view.strands {
         opt("--strands", n.to_string());
     }
-    if let Some(l) = &a.lights {
+    if let Some(l) = &a.view.lights {
         opt("--lights", l.clone());
     }
-    if let Some(d) = a.orbit_deg {
+    if let Some(d) = a.view.orbit_deg {
         opt("--orbit", d.to_string());
     }
-    if let Some(s) = &a.scene {
+    if let Some(s) = &a.view.scene {
         opt("--scene", s.display().to_string());
     }
-    opt("--size", format!("{}x{}", a.size.0, a.size.1));
-    opt("--samples", a.samples.to_string());
-    opt("--seed", a.seed.to_string());
-    if a.exposure != 0.0 {
-        opt("--exposure", a.exposure.to_string());
+    opt("--size", format!("{}x{}", a.view.size.0, a.view.size.1));
+    opt("--samples", a.view.samples.to_string());
+    opt("--seed", a.view.seed.to_string());
+    if a.view.exposure != 0.0 {
+        opt("--exposure", a.view.exposure.to_string());
     }
     if let Some(n) = a.turntable {
         opt("--turntable", n.to_string());
@@ -496,10 +546,10 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
                     a.output.display()
                 )));
             }
-            let rows = tress_render::band_rows(a.size.1, t.k, t.n).ok_or_else(|| {
+            let rows = tress_render::band_rows(a.view.size.1, t.k, t.n).ok_or_else(|| {
                 CliError::new(format!(
                     "--tile {}/{}: an image {} rows tall has fewer rows than bands",
-                    t.k, t.n, a.size.1
+                    t.k, t.n, a.view.size.1
                 ))
             })?;
             Some((t, rows))
@@ -518,33 +568,7 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default()
         });
-    let (strands, head) = load_hair(&a.hair, a.style, a.strands, a.seed)?;
-    let mut scene = build_scene(a.scene.as_deref(), a.lights.as_deref(), &strands, head)?;
-    let default_orbit = if a.hair == "head" && a.scene.is_none() {
-        DEFAULT_HEAD_ORBIT_DEG
-    } else {
-        0.0
-    };
-    let orbit = a.orbit_deg.unwrap_or(default_orbit);
-    if !orbit.is_finite() {
-        return Err(CliError::new(format!(
-            "--orbit {orbit}: must be a finite angle"
-        )));
-    }
-    if orbit != 0.0 {
-        scene = scene.orbit_rig(orbit);
-    }
-    let settings = RenderSettings {
-        width: a.size.0,
-        height: a.size.1,
-        samples: a.samples,
-        threads: a.threads,
-        seed: a.seed,
-        exposure: a.exposure,
-    };
-    settings
-        .validate()
-        .map_err(|e| CliError::new(e.to_string()))?;
+    let (strands, scene, settings) = a.view.load()?;
     let mut hash = Fnv::new();
     hash.bytes(&graph_bytes);
     hash.floats(strands.points.iter().flat_map(|p| p.to_array()));
@@ -680,12 +704,12 @@ pub fn run(a: &RenderArgs) -> CliResult {
             }
             Format::Png => {
                 let p = frame_path(&job.pattern, frame, None);
-                tress_render::write_png_atomic(&p, &aovs, "beauty", a.exposure)
+                tress_render::write_png_atomic(&p, &aovs, "beauty", a.view.exposure)
                     .map_err(|e| write_err(&p, e))?;
                 if a.aovs {
                     for name in tress_render::AOV_NAMES.iter().filter(|n| **n != "beauty") {
                         let p = frame_path(&job.pattern, frame, Some(name));
-                        tress_render::write_png_atomic(&p, &aovs, name, a.exposure)
+                        tress_render::write_png_atomic(&p, &aovs, name, a.view.exposure)
                             .map_err(|e| write_err(&p, e))?;
                     }
                 }

@@ -6,9 +6,13 @@
 //!   by Levenberg–Marquardt with the analytic Jacobian of [`model`]; the documented error is
 //!   the relative L2 norm of the difference in linear RGB.
 //!
+//! - [`image`]: a graph's constant inputs fitted to a reference image, rasterized once (the
+//!   preview's deep framebuffer) and re-shaded per evaluation.
+//!
 //! No UI and no files: values in, values out (the command line and the editor do the I/O).
 
 pub mod graphdoc;
+pub mod image;
 pub mod model;
 pub mod physical;
 pub mod quadrature;
