@@ -372,13 +372,18 @@ pub fn fit_physical(p: &PhysicalParams) -> Result<PhysicalFit, FitFailure> {
 /// The stages run from the start: each lobe alone against its physical lobe, then the total.
 const STAGED: [Stage; 4] = [Stage::Lobe(0), Stage::Lobe(1), Stage::Lobe(2), Stage::Total];
 
+/// Levenberg–Marquardt's evaluation budget per stage, in multiples of (parameters + 1): the
+/// stages converge in 10–90 evaluations; a stage wandering on a flat valley stops here
+/// (about 230 evaluations for the total), which bounds a fit to a few seconds.
+const PATIENCE: usize = 10;
+
 /// Runs `stages` from `x` on `target`; returns the end point and the evaluations used.
 fn run_stages(
     target: &PhysicalTarget,
     stages: &[Stage],
     mut x: [f64; PARAM_COUNT],
 ) -> ([f64; PARAM_COUNT], usize) {
-    let lm = LevenbergMarquardt::new().with_patience(30);
+    let lm = LevenbergMarquardt::new().with_patience(PATIENCE);
     let mut evaluations = 0;
     for &stage in stages {
         if let Stage::Lobe(k) = stage {

@@ -35,11 +35,11 @@ pub fn pairs() -> Vec<Pair> {
     pairs_with(THETA_PANELS, PHI_PANELS)
 }
 
-/// The coarser rule the optimizer iterates on (half the |φ| nodes: each Levenberg–Marquardt
-/// step's QR factorization costs in proportion to the pairs); the reported error is always
-/// measured on [`pairs`].
+/// The coarser rule the optimizer iterates on (16 nodes per axis, an eighth of the pairs:
+/// each Levenberg–Marquardt step's QR factorization costs in proportion to the pairs); the
+/// reported error is always measured on [`pairs`].
 pub fn fit_pairs() -> Vec<Pair> {
-    pairs_with(THETA_PANELS, 1)
+    pairs_with(1, 1)
 }
 
 /// A quadrature with the given panel counts (the tests check the fixed one against finer).
