@@ -118,8 +118,19 @@ pub fn run(a: &FitArgs) -> CliResult<String> {
     let fit = tress_fit::fit_physical(&params)
         .map_err(|e| CliError::new(format!("{}: cannot fit: {e}", phys_path.display())))?;
     let seconds = start.elapsed().as_secs_f64();
-    let dual = a.multiple.then(|| multiple.unwrap_or_default());
-    let doc = tress_fit::graphdoc::afc_document(&format!("Fit to {name}"), &fit.afc, dual.as_ref());
+    let dual = a
+        .multiple
+        .then(|| tress_fit::dual::fit_dual(&params, &multiple.unwrap_or_default(), &fit.afc));
+    let seconds = if dual.is_some() {
+        start.elapsed().as_secs_f64()
+    } else {
+        seconds
+    };
+    let doc = tress_fit::graphdoc::afc_document(
+        &format!("Fit to {name}"),
+        &fit.afc,
+        dual.as_ref().map(|d| &d.multiple),
+    );
     write_atomic(&a.output, doc.to_json_pretty().as_bytes())?;
     let e = &fit.error;
     let s = &fit.start_error;
@@ -129,7 +140,7 @@ pub fn run(a: &FitArgs) -> CliResult<String> {
          R                   {:>7.4}   {:>7.4}\n\
          TT                  {:>7.4}   {:>7.4}\n\
          TRT + glints        {:>7.4}   {:>7.4}\n\
-         total               {:>7.4}   {:>7.4}\n",
+         total               {:>7.4}   {:>7.4}\n{}",
         a.output.display(),
         phys_path.display(),
         fit.evaluations,
@@ -141,6 +152,13 @@ pub fn run(a: &FitArgs) -> CliResult<String> {
         e.lobes[2],
         s.total,
         e.total,
+        match &dual {
+            Some(d) => format!(
+                "back + forward        {:>7.4}   {:>7.4}   (dual scattering, adjustments fitted)\n",
+                d.start_error, d.error
+            ),
+            None => String::new(),
+        },
     ))
 }
 

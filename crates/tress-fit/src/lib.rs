@@ -11,6 +11,7 @@
 //!
 //! No UI and no files: values in, values out (the command line and the editor do the I/O).
 
+pub mod dual;
 pub mod graphdoc;
 pub mod image;
 pub mod model;

@@ -18,7 +18,10 @@ fn materials() -> Vec<(&'static str, PhysicalParams)> {
     vec![
         ("blonde", fiber(0.3, 0.0, 0.3, 0.3)),
         ("brown", fiber(1.3, 0.0, 0.3, 0.3)),
-        ("brown, pheomelanin 0.1 (graphs/physical_brown.json)", fiber(1.3, 0.1, 0.3, 0.3)),
+        (
+            "brown, pheomelanin 0.1 (graphs/physical_brown.json)",
+            fiber(1.3, 0.1, 0.3, 0.3),
+        ),
         ("black", fiber(8.0, 0.0, 0.25, 0.3)),
         ("red", fiber(0.2, 1.5, 0.3, 0.4)),
         (
