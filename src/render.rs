@@ -16,6 +16,47 @@ use tress_render::{RenderSettings, Scene};
 pub struct RenderArgs {
     /// The material graph.
     pub graph: PathBuf,
+    /// What image is made: the hair, scene, lights, camera, size and samples (shared with
+    /// `tress fit --target`, so a fit sees exactly the image a render makes).
+    #[command(flatten)]
+    pub view: ViewArgs,
+    /// Render a turntable of FRAMES frames (a full turn), numbered from --first-frame; the
+    /// files are named by the `#` run (or `%04d`) of -o, or get `.FFFF` before the extension.
+    #[arg(long, value_name = "FRAMES")]
+    pub turntable: Option<u32>,
+    /// Number of the first frame of the sequence.
+    #[arg(long, value_name = "F", default_value_t = DEFAULT_FIRST_FRAME)]
+    pub first_frame: u32,
+    /// What a turntable turns: `object` (camera and lights orbit together: the groom turns in
+    /// fixed lighting) or `lights` (the lights orbit a fixed camera and groom).
+    #[arg(long, value_enum, default_value = "object")]
+    pub turntable_mode: TurntableMode,
+    /// Render only these frames of the sequence: `A-B`, `A-B,C`, `C` (each byte-identical to
+    /// the same frame of the whole sequence).
+    #[arg(long, value_name = "A-B,C", value_parser = parse_frames)]
+    pub frames: Option<FrameList>,
+    /// Render only horizontal band K of N (1-based, top first) into an EXR whose data window
+    /// is that band; `tress merge` joins the bands.
+    #[arg(long, value_name = "K/N", value_parser = parse_tile)]
+    pub tile: Option<TileArg>,
+    /// No progress output (a progress bar is shown only on a terminal anyway).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+    /// Refuse to run past this much memory (e.g. 16G; default: the machine's memory).
+    #[arg(long, value_name = "SIZE", value_parser = crate::memory::parse_memory)]
+    pub max_memory: Option<u64>,
+    /// Also write every AOV (PNG: one file per AOV, OUT.<aov>.png; EXR: always all layers).
+    #[arg(long)]
+    pub aovs: bool,
+    /// Output file, .png or .exr; `#` runs (`shot.####.exr`) or `%04d` take the frame number.
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+}
+
+/// The options that decide what a render shows (everything but the graph, the sequence, the
+/// band and the output).
+#[derive(Args, Clone)]
+pub struct ViewArgs {
     /// `head` or `ball` (procedural), or a groom file (.hair, .data, .usda, .usdc, .usdz).
     #[arg(long, default_value = "head")]
     pub hair: String,
@@ -50,37 +91,76 @@ pub struct RenderArgs {
     /// Exposure in stops (PNG only; EXR stays linear).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub exposure: f32,
-    /// Render a turntable of FRAMES frames (a full turn), numbered from --first-frame; the
-    /// files are named by the `#` run (or `%04d`) of -o, or get `.FFFF` before the extension.
-    #[arg(long, value_name = "FRAMES")]
-    pub turntable: Option<u32>,
-    /// Number of the first frame of the sequence.
-    #[arg(long, value_name = "F", default_value_t = DEFAULT_FIRST_FRAME)]
-    pub first_frame: u32,
-    /// What a turntable turns: `object` (camera and lights orbit together: the groom turns in
-    /// fixed lighting) or `lights` (the lights orbit a fixed camera and groom).
-    #[arg(long, value_enum, default_value = "object")]
-    pub turntable_mode: TurntableMode,
-    /// Render only these frames of the sequence: `A-B`, `A-B,C`, `C` (each byte-identical to
-    /// the same frame of the whole sequence).
-    #[arg(long, value_name = "A-B,C", value_parser = parse_frames)]
-    pub frames: Option<FrameList>,
-    /// Render only horizontal band K of N (1-based, top first) into an EXR whose data window
-    /// is that band; `tress merge` joins the bands.
-    #[arg(long, value_name = "K/N", value_parser = parse_tile)]
-    pub tile: Option<TileArg>,
-    /// No progress output (a progress bar is shown only on a terminal anyway).
-    #[arg(long, short = 'q')]
-    pub quiet: bool,
-    /// Refuse to run past this much memory (e.g. 16G; default: the machine's memory).
-    #[arg(long, value_name = "SIZE", value_parser = crate::memory::parse_memory)]
-    pub max_memory: Option<u64>,
-    /// Also write every AOV (PNG: one file per AOV, OUT.<aov>.png; EXR: always all layers).
-    #[arg(long)]
-    pub aovs: bool,
-    /// Output file, .png or .exr; `#` runs (`shot.####.exr`) or `%04d` take the frame number.
-    #[arg(short = 'o', long = "output")]
-    pub output: PathBuf,
+}
+
+impl ViewArgs {
+    /// The strands, scene (with `--orbit` applied) and settings these options describe, each
+    /// checked, with a located error otherwise.
+    pub fn load(&self) -> CliResult<(StrandSet, Scene, RenderSettings)> {
+        self.load_within(None, None)
+    }
+
+    /// [`ViewArgs::load`] refusing, before it allocates, a render whose estimated memory is
+    /// over `max_memory` (default: the machine's); `banded`: the rows per band of a banded PNG.
+    pub fn load_within(
+        &self,
+        max_memory: Option<u64>,
+        banded: Option<u32>,
+    ) -> CliResult<(StrandSet, Scene, RenderSettings)> {
+        let settings = RenderSettings {
+            width: self.size.0,
+            height: self.size.1,
+            samples: self.samples,
+            threads: self.threads,
+            seed: self.seed,
+            exposure: self.exposure,
+        };
+        settings
+            .validate()
+            .map_err(|e| CliError::new(e.to_string()))?;
+        // Estimated from the counts before the groom is generated (a file's counts are checked
+        // once it is read, below): 1e8 strands are refused in milliseconds, not after 55 s.
+        if let Some(points) = procedural_points(&self.hair, self.strands) {
+            let strands = self.strands.unwrap_or(points / 24);
+            let estimate = crate::memory::groom_bytes(points as u64)
+                + render_memory(strands, points, 4, &settings, banded);
+            crate::memory::check(estimate, max_memory, &render_what(self, strands, points))?;
+        }
+        let (strands, head) = load_hair(&self.hair, self.style, self.strands, self.seed)?;
+        let mut scene = build_scene(
+            self.scene.as_deref(),
+            self.lights.as_deref(),
+            &strands,
+            head,
+        )?;
+        let default_orbit = if self.hair == "head" && self.scene.is_none() {
+            DEFAULT_HEAD_ORBIT_DEG
+        } else {
+            0.0
+        };
+        let orbit = self.orbit_deg.unwrap_or(default_orbit);
+        if !orbit.is_finite() {
+            return Err(CliError::new(format!(
+                "--orbit {orbit}: must be a finite angle"
+            )));
+        }
+        if orbit != 0.0 {
+            scene = scene.orbit_rig(orbit);
+        }
+        let estimate = render_memory(
+            strands.strand_count(),
+            strands.points.len(),
+            scene.lights.len(),
+            &settings,
+            banded,
+        );
+        crate::memory::check(
+            estimate,
+            max_memory,
+            &render_what(self, strands.strand_count(), strands.points.len()),
+        )?;
+        Ok((strands, scene, settings))
+    }
 }
 
 /// Pipelines number frames from 1001 (frames before it are left for handles and pre-roll).
@@ -403,36 +483,36 @@ pub fn canonical_args(a: &RenderArgs) -> Vec<String> {
     let mut v: Vec<String> = vec![
         a.graph.display().to_string(),
         "--hair".into(),
-        a.hair.clone(),
+        a.view.hair.clone(),
     ];
     let mut opt = |k: &str, val: String| {
         v.push(k.into());
         v.push(val);
     };
-    if let Some(s) = a.style {
+    if let Some(s) = a.view.style {
         let name = clap::ValueEnum::to_possible_value(&s).map(|p| p.get_name().to_string());
         opt("--style", name.unwrap_or_default());
     }
-    if let Some(n) = a.strands {
+    if let Some(n) = a.view.strands {
         opt("--strands", n.to_string());
     }
     if let Some(m) = a.max_memory {
         opt("--max-memory", m.to_string());
     }
-    if let Some(l) = &a.lights {
+    if let Some(l) = &a.view.lights {
         opt("--lights", l.clone());
     }
-    if let Some(d) = a.orbit_deg {
+    if let Some(d) = a.view.orbit_deg {
         opt("--orbit", d.to_string());
     }
-    if let Some(s) = &a.scene {
+    if let Some(s) = &a.view.scene {
         opt("--scene", s.display().to_string());
     }
-    opt("--size", format!("{}x{}", a.size.0, a.size.1));
-    opt("--samples", a.samples.to_string());
-    opt("--seed", a.seed.to_string());
-    if a.exposure != 0.0 {
-        opt("--exposure", a.exposure.to_string());
+    opt("--size", format!("{}x{}", a.view.size.0, a.view.size.1));
+    opt("--samples", a.view.samples.to_string());
+    opt("--seed", a.view.seed.to_string());
+    if a.view.exposure != 0.0 {
+        opt("--exposure", a.view.exposure.to_string());
     }
     if let Some(n) = a.turntable {
         opt("--turntable", n.to_string());
@@ -504,10 +584,10 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
                     a.output.display()
                 )));
             }
-            let rows = tress_render::band_rows(a.size.1, t.k, t.n).ok_or_else(|| {
+            let rows = tress_render::band_rows(a.view.size.1, t.k, t.n).ok_or_else(|| {
                 CliError::new(format!(
                     "--tile {}/{}: an image {} rows tall has fewer rows than bands",
-                    t.k, t.n, a.size.1
+                    t.k, t.n, a.view.size.1
                 ))
             })?;
             Some((t, rows))
@@ -525,54 +605,8 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default()
         });
-    let settings = RenderSettings {
-        width: a.size.0,
-        height: a.size.1,
-        samples: a.samples,
-        threads: a.threads,
-        seed: a.seed,
-        exposure: a.exposure,
-    };
-    settings
-        .validate()
-        .map_err(|e| CliError::new(e.to_string()))?;
     let banded = banded_rows(a, format);
-    // Estimated from the counts before the groom is generated (a file's counts are checked
-    // once it is read, below): 1e8 strands are refused in milliseconds, not after 55 s.
-    if let Some(points) = procedural_points(&a.hair, a.strands) {
-        let strands = a.strands.unwrap_or(points / 24);
-        let estimate = crate::memory::groom_bytes(points as u64)
-            + render_memory(strands, points, 4, &settings, banded);
-        crate::memory::check(estimate, a.max_memory, &render_what(a, strands, points))?;
-    }
-    let (strands, head) = load_hair(&a.hair, a.style, a.strands, a.seed)?;
-    let mut scene = build_scene(a.scene.as_deref(), a.lights.as_deref(), &strands, head)?;
-    let default_orbit = if a.hair == "head" && a.scene.is_none() {
-        DEFAULT_HEAD_ORBIT_DEG
-    } else {
-        0.0
-    };
-    let orbit = a.orbit_deg.unwrap_or(default_orbit);
-    if !orbit.is_finite() {
-        return Err(CliError::new(format!(
-            "--orbit {orbit}: must be a finite angle"
-        )));
-    }
-    if orbit != 0.0 {
-        scene = scene.orbit_rig(orbit);
-    }
-    let estimate = render_memory(
-        strands.strand_count(),
-        strands.points.len(),
-        scene.lights.len(),
-        &settings,
-        banded,
-    );
-    crate::memory::check(
-        estimate,
-        a.max_memory,
-        &render_what(a, strands.strand_count(), strands.points.len()),
-    )?;
+    let (strands, scene, settings) = a.view.load_within(a.max_memory, banded)?;
     let mut hash = Fnv::new();
     hash.bytes(&graph_bytes);
     hash.floats(strands.points.iter().flat_map(|p| p.to_array()));
@@ -669,7 +703,7 @@ const BAND_BUDGET_BYTES: u64 = 512 << 20;
 /// changes the memory, not the pixels: an 8192² image needs its 8-bit rows (200 MB) and one
 /// band, instead of every AOV of every pixel (over 8 GB).
 pub fn banded_rows(a: &RenderArgs, format: Format) -> Option<u32> {
-    let (w, h) = a.size;
+    let (w, h) = a.view.size;
     let pixels = u64::from(w) * u64::from(h);
     if format != Format::Png || a.aovs || a.tile.is_some() || pixels <= BANDED_PIXELS {
         return None;
@@ -711,7 +745,7 @@ fn procedural_points(hair: &str, strands: Option<usize>) -> Option<usize> {
 }
 
 /// A render for a message: `render: 100000000 strands (2400000000 points) at 512x512`.
-fn render_what(a: &RenderArgs, strands: usize, points: usize) -> String {
+fn render_what(a: &ViewArgs, strands: usize, points: usize) -> String {
     format!(
         "render: {strands} strands ({points} points) at {}x{}",
         a.size.0, a.size.1
