@@ -24,6 +24,7 @@
 
 mod direct;
 mod range;
+pub mod view;
 
 use crate::diag::{Diagnostic, Diagnostics};
 use crate::doc::{Document, InputValue, NodeDoc};
