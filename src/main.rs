@@ -7,6 +7,7 @@ mod check;
 mod dirs_csv;
 mod error;
 mod eval;
+mod export;
 mod farm;
 mod hair;
 mod json_params;
@@ -70,6 +71,8 @@ enum Command {
     /// Generate or inspect hair geometry (.hair files).
     #[command(subcommand)]
     Hair(hair::HairCommand),
+    /// Export a material graph as WGSL, GLSL 4.50 or a MaterialX 1.39 document.
+    Export(export::ExportArgs),
     /// Measure the speed of the shading functions or the renderer, with ratios.
     Bench {
         /// What to measure.
@@ -108,6 +111,7 @@ fn run(cli: Cli) -> CliResult<Option<String>> {
         Command::Farm(cmd) => farm::run(&cmd).map(Some),
         Command::Plot(args) => plot::run(&args).map(|()| None),
         Command::Hair(cmd) => hair::run(&cmd),
+        Command::Export(args) => export::run(&args).map(|()| None),
         Command::Bench { what } => bench::run(what).map(Some),
     }
 }

@@ -98,29 +98,52 @@ impl std::fmt::Display for ExportError {
 
 impl std::error::Error for ExportError {}
 
-/// Exports a compiled graph (`doc` is its document: node ids for messages, maps for MaterialX).
+/// What an export produces: the main file's text and companion files to write beside it
+/// (file name, text): the MaterialX node's GLSL implementation.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Output {
+    /// The exported file.
+    pub text: String,
+    /// Files the main one refers to by name, to be written in the same folder.
+    pub companions: Vec<(String, String)>,
+}
+
+/// The companion GLSL file name of a MaterialX export written as `output_name`.
+pub fn companion_name(output_name: &str) -> String {
+    let stem = output_name.strip_suffix(".mtlx").unwrap_or(output_name);
+    format!("{stem}.tress_afc_hair.glsl")
+}
+
+/// Exports a compiled graph (`doc` is its document: node ids for messages, maps for
+/// MaterialX); `output_name` is the file name the result will have (companions are named
+/// after it).
 pub fn export(
     compiled: &CompiledMaterial,
     doc: &Document,
     format: Format,
-) -> Result<String, ExportError> {
+    output_name: &str,
+) -> Result<Output, ExportError> {
+    let text = |text| Output {
+        text,
+        companions: Vec::new(),
+    };
     match format {
-        Format::Wgsl => wgsl::generate(compiled, doc),
-        Format::Glsl => glsl::generate(&wgsl::generate(compiled, doc)?),
-        Format::Mtlx => mtlx::generate(compiled, doc),
+        Format::Wgsl => wgsl::generate(compiled, doc).map(text),
+        Format::Glsl => glsl::generate(&wgsl::generate(compiled, doc)?).map(text),
+        Format::Mtlx => mtlx::generate(compiled, doc, &companion_name(output_name)),
     }
 }
 
-/// Reads, validates and compiles a graph file and exports it; errors carry the file name and
-/// the line and column of the node concerned.
-pub fn export_file(path: &Path, format: Format) -> Result<String, ExportError> {
+/// Reads, validates and compiles a graph file and exports it (see [`export`]); errors carry the
+/// file name and the line and column of the node concerned.
+pub fn export_file(path: &Path, format: Format, output_name: &str) -> Result<Output, ExportError> {
     let origin = path.display().to_string();
     let graph_err = |d: tress_graph::Diagnostics| {
         ExportError::Graph(d.to_string().trim_end().to_string())
     };
     let compiled = tress_graph::compile_file(path).map_err(graph_err)?;
     let doc = tress_graph::load_file(path).map_err(graph_err)?;
-    export(&compiled, &doc, format).map_err(|e| match e {
+    export(&compiled, &doc, format, output_name).map_err(|e| match e {
         ExportError::Unexportable(m) => ExportError::Unexportable(format!("{origin}: {m}")),
         other => other,
     })

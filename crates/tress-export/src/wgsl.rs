@@ -495,6 +495,40 @@ fn gl16() -> String {
     )
 }
 
+/// L(θ) by quadrature, for lobe shapes that vary over the hair (or come from a MaterialX node).
+const QUADRATURE_LONGITUDINAL: &str = "\n// The lobe shapes vary: L(θ) by quadrature at the two table inclinations around θ_i,\n\
+     // interpolated (tress_shading::dual::LobeTables).\n\
+     fn tress_afc_longitudinal_at(lobes: TressLobes, theta: f32) -> vec3<f32> {\n\
+     \x20   let lk = tress_table_lookup(theta);\n\
+     \x20   let a = tress_longitudinal_row(lobes, lk.i);\n\
+     \x20   let b = tress_longitudinal_row(lobes, lk.i + 1u);\n\
+     \x20   return a + (b - a) * lk.t;\n}\n";
+
+/// A graph-independent AFC module (the MaterialX node's implementation): every control an
+/// argument of `tress_afc_hair_eval(single, multiple_lobes, multiple, wo, wi, strand, hairs)`;
+/// `dual` adds dual scattering, `unit` picks the unit normalization.
+pub fn generic_afc(dual: bool, unit: bool) -> String {
+    let mut out = String::from(COMMON);
+    out.push_str(AFC);
+    let _ = writeln!(
+        out,
+        "\nconst TRESS_NORMALIZATION_UNIT: bool = {unit};\nconst TRESS_LINKED: bool = false;\n\
+         const TRESS_DUAL: bool = {dual};\nconst TRESS_GLINT_STREAM_KEY: vec2<u32> = {};\n",
+        key(tress_shading::hash::mix64(GLINT_STREAM))
+    );
+    out.push_str(&gl16());
+    out.push_str(QUADRATURE_LONGITUDINAL);
+    out.push_str(
+        "\nfn tress_afc_hair_eval(single: TressLobes, multiple_lobes: TressLobes, multiple: TressMultiple, \
+         wo: vec3<f32>, wi: vec3<f32>, strand: u32, hairs_in_front: f32) -> vec3<f32> {\n\
+         \x20   if TRESS_DUAL {\n\
+         \x20       return tress_afc_dual(TressAfcMaterial(single, multiple_lobes, multiple), wo, wi, strand, hairs_in_front);\n\
+         \x20   }\n\
+         \x20   return tress_afc_single(single, wo, wi, strand);\n}\n",
+    );
+    out
+}
+
 /// The WGSL module of a compiled graph (`doc` names nodes in refusals).
 pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, ExportError> {
     let view = compiled.program_view();
@@ -571,15 +605,7 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
                 LobeSet::Multiple
             };
             if writes_longitudinal(&view, set) {
-                out.push_str(
-                    "\n// The lobe shapes vary over the hair: L(θ) by quadrature at the two table\n\
-                     // inclinations around θ_i, interpolated (tress_shading::dual::LobeTables).\n\
-                     fn tress_afc_longitudinal_at(lobes: TressLobes, theta: f32) -> vec3<f32> {\n\
-                     \x20   let lk = tress_table_lookup(theta);\n\
-                     \x20   let a = tress_longitudinal_row(lobes, lk.i);\n\
-                     \x20   let b = tress_longitudinal_row(lobes, lk.i + 1u);\n\
-                     \x20   return a + (b - a) * lk.t;\n}\n",
-                );
+                out.push_str(QUADRATURE_LONGITUDINAL);
             } else {
                 let tables = LobeTables::build(multiple.lobe_set(single));
                 let rows: Vec<String> = tables

@@ -307,15 +307,15 @@ struct TressPair {
 fn tress_pair(wo: vec3<f32>, wi: vec3<f32>) -> TressPair {
     let si = clamp(wi.x, -1.0, 1.0);
     let so = clamp(wo.x, -1.0, 1.0);
-    let ti = asin(si);
-    let to = asin(so);
+    let ti = tress_asin(si);
+    let to = tress_asin(so);
     let ci = sqrt(max((1.0 - si) * (1.0 + si), 0.0));
     let co = sqrt(max((1.0 - so) * (1.0 + so), 0.0));
     let d = wo.y * wi.y + wo.z * wi.z;
     let cr = abs(wi.y * wo.z - wi.z * wo.y);
     let flat = cr == 0.0 && d == 0.0;
     let back_x = select(-d, -1.0, flat);
-    let pmp = atan2(cr, back_x);
+    let pmp = tress_atan2(cr, back_x);
     let cos2_d = 0.5 * (1.0 + co * ci + so * si);
     var a: TressPair;
     a.theta_i = ti;
@@ -324,7 +324,7 @@ fn tress_pair(wo: vec3<f32>, wi: vec3<f32>) -> TressPair {
     a.abs_phi = TRESS_PI - pmp;
     a.phi_to_pi = pmp;
     a.projection = ci / max(cos2_d, 1e-12);
-    a.cos_half_phi = sin(0.5 * pmp);
+    a.cos_half_phi = tress_sin_quadrant(0.5 * pmp);
     return a;
 }
 
@@ -646,4 +646,61 @@ fn tress_back_part(a: TressPair, bf: TressBackForward, g: TressGlobals, m: Tress
         back = back + bf.back_weight * gb * g.through * (2.0 * m.d_f * m.d_b * k);
     }
     return back;
+}
+
+// ---- Precise inverse trigonometry -------------------------------------------------------------
+// The CPU's own polynomials (Cephes' asinf and atanf, within about 2e-7 rad): shader
+// compilers may lower asin and atan2 to approximations good to only 1e-4 rad, which a narrow
+// lobe turns into percent errors.
+
+fn tress_asin(x: f32) -> f32 {
+    let a = min(abs(x), 1.0);
+    let far = a > 0.5;
+    let zf = 0.5 - 0.5 * a;
+    let z = select(a * a, zf, far);
+    let w = select(a, sqrt(zf), far);
+    var p = 4.21632e-2;
+    p = p * z + 2.4181312e-2;
+    p = p * z + 4.5470026e-2;
+    p = p * z + 7.4953003e-2;
+    p = p * z + 1.6666752e-1;
+    var r = p * z * w + w;
+    if far {
+        r = TRESS_FRAC_PI_2 - 2.0 * r;
+    }
+    return select(r, -r, x < 0.0);
+}
+
+fn tress_atan2(y: f32, x: f32) -> f32 {
+    let ax = abs(x);
+    let ay = abs(y);
+    let num = min(ax, ay);
+    let den = max(ax, ay);
+    let zero = x == 0.0 && y == 0.0;
+    let big = num > 0.41421357 * den;
+    let top = select(num, num - den, big);
+    let bottom = select(den, num + den, big);
+    let t = top / select(bottom, 1.0, zero);
+    let t2 = t * t;
+    let q = (((8.0537445e-2 * t2 - 1.3877685e-1) * t2 + 1.997771e-1) * t2 - 3.333295e-1) * t2 * t + t;
+    let swap = ay > ax;
+    let neg_x = x < 0.0 || (x == 0.0 && (bitcast<u32>(x) & 0x80000000u) != 0u);
+    var base = select(select(0.0, TRESS_FRAC_PI_2, swap), TRESS_PI * 0.25, big);
+    if neg_x {
+        base = TRESS_PI - base;
+    }
+    let flip = swap != neg_x;
+    let r = base + select(q, -q, flip);
+    return select(r, -r, (bitcast<u32>(y) & 0x80000000u) != 0u);
+}
+
+// sin x for x in [0, π/2] by its Taylor series to x¹¹ (within 2e-7 relative: precise where
+// sin x vanishes).
+fn tress_sin_quadrant(x: f32) -> f32 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let p35 = 8.333333e-3 * x2 - 1.6666667e-1;
+    let p79 = 2.7557319e-6 * x2 - 1.984127e-4;
+    let p = x4 * x4 * -2.5052108e-8 + (x4 * p79 + p35);
+    return p * (x2 * x) + x;
 }

@@ -68,19 +68,19 @@ fn tress_physical_lobes(p: TressPhysicalMaterial, h0: f32, wo: vec3<f32>, wi: ve
     let cos2 = cos1 * cos1 - sin1 * sin1;
     let tilt_sin = vec4<f32>(-sin1, sin0, sin2, 0.0);
     let tilt_cos = vec4<f32>(cos1, cos0, cos2, 1.0);
-    let gamma_o = asin(h);
+    let gamma_o = tress_asin(h);
     let cos_gamma_o = sqrt(max(1.0 - h * h, 0.0));
 
     let sin_o = wo.x;
     let cos_o = sqrt(max(1.0 - sin_o * sin_o, 0.0));
     let sin_i = wi.x;
     let cos_i = sqrt(max(1.0 - sin_i * sin_i, 0.0));
-    let phi = atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z);
+    let phi = tress_atan2(wo.y * wi.z - wo.z * wi.y, wo.y * wi.y + wo.z * wi.z);
     let sin_t = sin_o / eta;
     let cos_t = sqrt(max(1.0 - sin_t * sin_t, 0.0));
     let sin_gt = h * cos_o / sqrt(max(eta * eta - sin_o * sin_o, 0.0));
     let cos_gt = sqrt(max(1.0 - sin_gt * sin_gt, 0.0));
-    let gamma_t = asin(clamp(sin_gt, -1.0, 1.0));
+    let gamma_t = tress_asin(clamp(sin_gt, -1.0, 1.0));
     let path = 2.0 * cos_gt / cos_t;
 
     var mn = vec4<f32>(0.0);
