@@ -246,6 +246,10 @@ fn graphs() -> Vec<PathBuf> {
         .collect();
     v.sort();
     v.push(root.join("crates/tress-export/tests/data/varying.json"));
+    // TRESS_EXPORT_GPU_ONLY=name,name picks graphs (for a quick look; CI runs them all).
+    if let Ok(only) = std::env::var("TRESS_EXPORT_GPU_ONLY") {
+        v.retain(|p| only.split(',').any(|o| p.file_stem().is_some_and(|s| s == o)));
+    }
     v
 }
 
@@ -262,7 +266,9 @@ fn exported_wgsl_matches_eval_on_the_gpu() {
     for g in graphs() {
         let module = tress_export::export_file(&g, tress_export::Format::Wgsl, "x.wgsl").map(|o| o.text)
             .unwrap_or_else(|e| panic!("{e}"));
+        let start = std::time::Instant::now();
         let out = run(&gpu, &module, &rows);
+        eprintln!("{}: GPU compile and run {:.1} s", g.display(), start.elapsed().as_secs_f64());
         let name = g.file_name().unwrap().to_string_lossy().to_string();
         for (multiple, offset) in [(false, 0), (true, 4)] {
             let cpu = eval(&g, &input, multiple);

@@ -623,7 +623,7 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
                 let _ = writeln!(
                     out,
                     "\n// L_X(θ) of R, TT, TRT at the {TABLE_SIZE} table inclinations (the lobe shapes are\n\
-                     // constant over this graph).\nconst TRESS_LONGITUDINAL = array<vec3<f32>, {TABLE_SIZE}>(\n    {}\n);\n\n\
+                     // constant over this graph).\nvar<private> TRESS_LONGITUDINAL: array<vec3<f32>, {TABLE_SIZE}> = array<vec3<f32>, {TABLE_SIZE}>(\n    {}\n);\n\n\
                      fn tress_afc_longitudinal_at(lobes: TressLobes, theta: f32) -> vec3<f32> {{\n\
                      \x20   let lk = tress_table_lookup(theta);\n\
                      \x20   let a = TRESS_LONGITUDINAL[lk.i];\n\
@@ -667,8 +667,9 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
             let _ = writeln!(
                 out,
                 "\n// The physical dual-scattering table of this fiber: {TABLE_SIZE} rows of 4 lobes × (back rgb,\n\
-                 // forward rgb, shift, variance, scatter rgb).\nconst TRESS_PHYS_TABLE = array<f32, {}>(\n    {}\n);\n\n\
+                 // forward rgb, shift, variance, scatter rgb).\nvar<private> TRESS_PHYS_TABLE: array<f32, {}> = array<f32, {}>(\n    {}\n);\n\n\
                  fn tress_phys_table(i: u32) -> f32 {{\n    return TRESS_PHYS_TABLE[i];\n}}\n",
+                vals.len(),
                 vals.len(),
                 items
                     .chunks(11)

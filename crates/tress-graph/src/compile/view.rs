@@ -3,7 +3,9 @@
 //! register file the program starts from. The view mirrors the private program exactly, so
 //! a generator that runs it reproduces [`CompiledMaterial::material_at`].
 
-use super::{CompiledMaterial, Field, MathOp, Op, Set, R};
+use super::material::CompiledMaterial;
+use super::patch::{Field, Set};
+use super::program::{MathOp, Op, R};
 use crate::registry::LobeKind;
 use glam::Vec3;
 
