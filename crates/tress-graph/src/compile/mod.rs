@@ -40,6 +40,7 @@ mod material;
 mod patch;
 mod program;
 mod range;
+pub mod view;
 #[cfg(test)]
 mod tests;
 
