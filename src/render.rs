@@ -321,10 +321,13 @@ pub fn build_scene(
 ) -> CliResult<Scene> {
     let bounds = tress_render::framing_bounds(strands, head.as_ref());
     let mut scene = match scene_file {
-        Some(path) => {
-            Scene::from_json(&read_text(path, tress_io::limits::SCENE_BYTES)?, &path.display().to_string(), bounds, head)
-                .map_err(|e| CliError::new(e.to_string()))?
-        }
+        Some(path) => Scene::from_json(
+            &read_text(path, tress_io::limits::SCENE_BYTES)?,
+            &path.display().to_string(),
+            bounds,
+            head,
+        )
+        .map_err(|e| CliError::new(e.to_string()))?,
         None => Scene::framed(bounds, "three_point", head).expect("three_point is a preset"),
     };
     if let Some(name) = lights {
@@ -624,10 +627,10 @@ pub fn prepare(a: &RenderArgs) -> CliResult<Job> {
     );
     let pattern = sequence_pattern(&a.output, a.turntable.is_some());
     let mut inputs = vec![("graph", a.graph.as_path())];
-    if !matches!(a.hair.as_str(), "head" | "ball") {
-        inputs.push(("hair file", Path::new(&a.hair)));
+    if !matches!(a.view.hair.as_str(), "head" | "ball") {
+        inputs.push(("hair file", Path::new(&a.view.hair)));
     }
-    if let Some(s) = &a.scene {
+    if let Some(s) = &a.view.scene {
         inputs.push(("scene", s.as_path()));
     }
     for &frame in &frames {
@@ -741,7 +744,11 @@ fn procedural_points(hair: &str, strands: Option<usize>) -> Option<usize> {
         "ball" => GroomParams::ball(),
         _ => return None,
     };
-    Some(strands.unwrap_or(p.strands).saturating_mul(p.points_per_strand))
+    Some(
+        strands
+            .unwrap_or(p.strands)
+            .saturating_mul(p.points_per_strand),
+    )
 }
 
 /// A render for a message: `render: 100000000 strands (2400000000 points) at 512x512`.
@@ -822,7 +829,7 @@ pub fn run(a: &RenderArgs) -> CliResult {
         };
         if let Some(rows) = job.banded {
             let p = frame_path(&job.pattern, frame, None);
-            let rgb = render_banded(&job, &scene, rows, a.exposure, &progress, &cancel)?;
+            let rgb = render_banded(&job, &scene, rows, a.view.exposure, &progress, &cancel)?;
             let mut png = Vec::new();
             image::ImageEncoder::write_image(
                 image::codecs::png::PngEncoder::new(&mut png),
@@ -884,14 +891,15 @@ pub fn run(a: &RenderArgs) -> CliResult {
                 for name in names {
                     let aov = (name != "beauty").then_some(name);
                     let p = frame_path(&job.pattern, frame, aov);
-                    let bytes = tress_render::encode_png(&aovs, name, a.exposure)
+                    let bytes = tress_render::encode_png(&aovs, name, a.view.exposure)
                         .map_err(|e| write_err(&p, e))?;
                     set.add(&p, &bytes).map_err(|e| {
                         CliError::new(format!("{}: cannot write: {e}", p.display()))
                     })?;
                 }
-                set.commit()
-                    .map_err(|e| CliError::new(format!("{}: cannot write: {e}", a.output.display())))?;
+                set.commit().map_err(|e| {
+                    CliError::new(format!("{}: cannot write: {e}", a.output.display()))
+                })?;
             }
         }
     }

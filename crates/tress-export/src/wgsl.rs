@@ -4,8 +4,7 @@
 use crate::ExportError;
 use std::fmt::Write as _;
 use tress_graph::{
-    CompiledMaterial, Document, LobeKind, LobeSet, PatchField, ProgramMath, ProgramOp,
-    ProgramView,
+    CompiledMaterial, Document, LobeKind, LobeSet, PatchField, ProgramMath, ProgramOp, ProgramView,
 };
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{LobeTables, MultipleParams, PhysicalTables, TABLE_SIZE};
@@ -111,7 +110,8 @@ fn written(op: &ProgramOp) -> (u16, u16) {
         ProgramOp::StrandRandom { dst, .. }
         | ProgramOp::Texture { dst, .. }
         | ProgramOp::GlintNoise { dst, .. } => (dst, 2),
-        ProgramOp::Gradient { dst, .. }
+        ProgramOp::GroomColor { dst }
+        | ProgramOp::Gradient { dst, .. }
         | ProgramOp::Noise { dst, .. }
         | ProgramOp::Mix { dst, .. }
         | ProgramOp::Math { dst, .. }
@@ -125,7 +125,9 @@ fn written(op: &ProgramOp) -> (u16, u16) {
 /// The registers an op reads.
 fn read(op: &ProgramOp) -> Vec<u16> {
     match *op {
-        ProgramOp::Info { .. } | ProgramOp::Texture { .. } => vec![],
+        ProgramOp::Info { .. } | ProgramOp::GroomColor { .. } | ProgramOp::Texture { .. } => {
+            vec![]
+        }
         ProgramOp::Gradient {
             root,
             tip,
@@ -211,7 +213,7 @@ fn op_code(op: &ProgramOp, step: f32) -> String {
             r(cmin),
             r(cmax)
         ),
-        ProgramOp::Texture { .. } => String::new(),
+        ProgramOp::Texture { .. } | ProgramOp::GroomColor { .. } => String::new(),
         ProgramOp::Noise {
             dst,
             seed,
@@ -433,7 +435,12 @@ fn material_fn(view: &ProgramView, kind: &Kind) -> String {
                     LobeSet::Single => "single",
                     LobeSet::Multiple => "multiple_lobes",
                 };
-                Some((format!("m.{rec}.{f}"), color, f == "seed", f == "glint_color"))
+                Some((
+                    format!("m.{rec}.{f}"),
+                    color,
+                    f == "seed",
+                    f == "glint_color",
+                ))
             }
         } else if let Some((f, color)) = dual_field(p.field) {
             has_multiple.then(|| (format!("m.multiple.{f}"), color, false, false))
@@ -449,7 +456,11 @@ fn material_fn(view: &ProgramView, kind: &Kind) -> String {
         if color {
             let _ = writeln!(s, "    {dst} = p{i};");
             if glint_color {
-                let _ = writeln!(s, "    {} = 1u;", dst.replace("glint_color", "glint_own_color"));
+                let _ = writeln!(
+                    s,
+                    "    {} = 1u;",
+                    dst.replace("glint_color", "glint_own_color")
+                );
             }
         } else if seed {
             let _ = writeln!(s, "    {dst} = u32(clamp(p{i}.x, 0.0, 4294967040.0));");
@@ -463,9 +474,9 @@ fn material_fn(view: &ProgramView, kind: &Kind) -> String {
 
 /// Whether a patch writes the longitudinal shape (shift or width of R, TT, TRT) of `set`.
 fn writes_longitudinal(view: &ProgramView, set: LobeSet) -> bool {
-    view.patches.iter().any(|p| {
-        matches!(p.field, PatchField::Shift(s, _) | PatchField::Width(s, _) if s == set)
-    })
+    view.patches
+        .iter()
+        .any(|p| matches!(p.field, PatchField::Shift(s, _) | PatchField::Width(s, _) if s == set))
 }
 
 /// The node and input that make a physical parameter vary, for the refusal message.
@@ -496,7 +507,8 @@ fn gl16() -> String {
 }
 
 /// L(θ) by quadrature, for lobe shapes that vary over the hair (or come from a MaterialX node).
-const QUADRATURE_LONGITUDINAL: &str = "\n// The lobe shapes vary: L(θ) by quadrature at the two table inclinations around θ_i,\n\
+const QUADRATURE_LONGITUDINAL: &str =
+    "\n// The lobe shapes vary: L(θ) by quadrature at the two table inclinations around θ_i,\n\
      // interpolated (tress_shading::dual::LobeTables).\n\
      fn tress_afc_longitudinal_at(lobes: TressLobes, theta: f32) -> vec3<f32> {\n\
      \x20   let lk = tress_table_lookup(theta);\n\
@@ -546,6 +558,22 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
         return Err(ExportError::Unexportable(format!(
             "node '{node}' (texture): the shader export does not bind textures; bake the texture \
              into the graph's maps or export without it"
+        )));
+    }
+    if view
+        .ops
+        .iter()
+        .any(|o| matches!(o, ProgramOp::GroomColor { .. }))
+    {
+        let node = doc
+            .nodes
+            .iter()
+            .find(|n| n.kind == "strand_color")
+            .map(|n| n.id.clone())
+            .unwrap_or_else(|| "?".into());
+        return Err(ExportError::Unexportable(format!(
+            "node '{node}' (strand_color): the groom's own color is not an argument of \
+             tress_single/tress_multiple; drive the lobe color with a map of strand, t or root UV"
         )));
     }
     let mut out = String::new();
@@ -611,14 +639,7 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
                 let rows: Vec<String> = tables
                     .longitudinal
                     .iter()
-                    .map(|l| {
-                        format!(
-                            "vec3<f32>({}, {}, {})",
-                            lit(l[0]),
-                            lit(l[1]),
-                            lit(l[2])
-                        )
-                    })
+                    .map(|l| format!("vec3<f32>({}, {}, {})", lit(l[0]), lit(l[1]), lit(l[2])))
                     .collect();
                 let _ = writeln!(
                     out,
@@ -644,7 +665,11 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
             );
         }
         Kind::Physical { params, .. } => {
-            if view.patches.iter().any(|p| physical_field(p.field).is_some()) {
+            if view
+                .patches
+                .iter()
+                .any(|p| physical_field(p.field).is_some())
+            {
                 return Err(ExportError::Unexportable(format!(
                     "{} varies over the hair: the physical dual-scattering tables are baked per \
                      fiber, so a physical graph exports only with constant fiber parameters",

@@ -167,7 +167,8 @@ pub fn read_groom(path: &Path, prim: Option<&str>) -> Result<GroomFile, String> 
             Ok(from_hair(&f, strands))
         }
         GroomFormat::UscData => {
-            let bytes = tress_io::read_bounded(path, MAX_GROOM_BYTES).map_err(|e| at(e.to_string()))?;
+            let bytes =
+                tress_io::read_bounded(path, MAX_GROOM_BYTES).map_err(|e| at(e.to_string()))?;
             let d = usc::parse(&bytes).map_err(at)?;
             let mut notes = Vec::new();
             if d.skipped > 0 {

@@ -71,6 +71,11 @@ pub enum ProgramOp {
         /// Color range high.
         cmax: u16,
     },
+    /// The groom's own color at the point (`strand_color`; one register).
+    GroomColor {
+        /// Register written.
+        dst: u16,
+    },
     /// A texture lookup at the root UV (the node's index among the graph's textures).
     Texture {
         /// First register written.
@@ -325,6 +330,7 @@ fn op(o: &Op) -> ProgramOp {
     let r = |x: R| x.0;
     match *o {
         Op::Info { dst } => ProgramOp::Info { dst },
+        Op::GroomColor { dst } => ProgramOp::GroomColor { dst },
         Op::Gradient {
             dst,
             root,
