@@ -18,6 +18,7 @@ use crate::viewer::DroppedFrom;
 
 mod dialogs;
 mod file_ops;
+mod grooms;
 mod menus;
 mod panels;
 mod workers;
@@ -123,6 +124,8 @@ pub enum Dialog {
     Open(String),
     /// Choose where to save (path being typed), then maybe do `Pending`.
     SaveAs(String, Option<Pending>),
+    /// Choose the preview's groom or scene file (path being typed).
+    OpenPreview(grooms::PreviewFile, String),
 }
 
 /// Per-frame UI timing (the time spent building the UI, not waiting for vsync).
@@ -221,8 +224,12 @@ impl EditorApp {
             state,
             canvas,
             opts,
+            preview_settings: PreviewSettings {
+                groom_file: config.groom.clone(),
+                scene_file: config.scene.clone(),
+                ..PreviewSettings::default()
+            },
             config,
-            preview_settings: PreviewSettings::default(),
             view: ViewSettings::default(),
             dialog: None,
             palette_filter: String::new(),

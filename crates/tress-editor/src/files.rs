@@ -52,6 +52,10 @@ pub fn config_dir() -> Option<PathBuf> {
 pub struct Config {
     /// Recently opened or saved graphs, most recent first.
     pub recent: Vec<PathBuf>,
+    /// The groom file the preview shows (None: the procedural head).
+    pub groom: Option<PathBuf>,
+    /// The scene file the preview uses (None: the light presets).
+    pub scene: Option<PathBuf>,
 }
 
 impl Config {

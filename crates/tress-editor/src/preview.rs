@@ -33,6 +33,10 @@ pub struct PreviewSettings {
     pub orbit_deg: f32,
     /// Preview image side, pixels.
     pub size: u32,
+    /// A groom file shown instead of the procedural head (File → Open groom…).
+    pub groom_file: Option<PathBuf>,
+    /// A scene file used instead of the light preset and orbit (File → Open scene…).
+    pub scene_file: Option<PathBuf>,
 }
 
 impl Default for PreviewSettings {
@@ -43,6 +47,8 @@ impl Default for PreviewSettings {
             strands: 10_000,
             orbit_deg: 150.0,
             size: 256,
+            groom_file: None,
+            scene_file: None,
         }
     }
 }
@@ -193,7 +199,8 @@ impl Drop for PreviewWorker {
 type Wake = Arc<dyn Fn() + Send + Sync>;
 
 fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResult>>>, wake: Wake) {
-    let mut grooms: HashMap<(tress_hair::Style, usize), Arc<crate::render_glue::PreviewHair>> = HashMap::new();
+    type GroomKey = (tress_hair::Style, usize, Option<PathBuf>);
+    let mut grooms: HashMap<GroomKey, Arc<crate::render_glue::PreviewHair>> = HashMap::new();
     // Shadow maps and hair preparation survive edits that keep the hair and lights.
     let mut session = tress_render::PreviewSession::new();
     while let Ok(mut req) = rx.recv() {
@@ -210,11 +217,28 @@ fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResul
             }
             wake();
         };
-        let key = (req.settings.style, req.settings.strands);
-        let groom = grooms
-            .entry(key)
-            .or_insert_with(|| Arc::new(crate::render_glue::PreviewHair::new(&req.settings)))
-            .clone();
+        let key = (
+            req.settings.style,
+            req.settings.strands,
+            req.settings.groom_file.clone(),
+        );
+        let groom = match grooms.get(&key) {
+            Some(g) => g.clone(),
+            None => match crate::render_glue::PreviewHair::new(&req.settings) {
+                Ok(g) => {
+                    let g = Arc::new(g);
+                    grooms.insert(key, g.clone());
+                    g
+                }
+                Err(message) => {
+                    publish(PreviewResult::Error {
+                        generation: req.generation,
+                        message,
+                    });
+                    continue;
+                }
+            },
+        };
         if let Err(message) = crate::render_glue::render(&req, &groom, &mut session, &|f| {
             publish(PreviewResult::Frame(Arc::new(f)))
         }) {

@@ -31,11 +31,18 @@ pub struct PreviewHair {
 }
 
 impl PreviewHair {
-    /// Generates the groom of the hair pickers and frames it.
-    pub fn new(s: &PreviewSettings) -> PreviewHair {
-        let groom = groom(s);
+    /// Reads the chosen groom file (no head), or generates the groom of the hair pickers, and
+    /// frames it; `Err` is the file's located error.
+    pub fn new(s: &PreviewSettings) -> Result<PreviewHair, String> {
+        let groom = match &s.groom_file {
+            Some(p) => Groom {
+                strands: tress_hair::read_groom(p, None)?.strands,
+                head: None,
+            },
+            None => groom(s),
+        };
         let bounds = tress_render::framing_bounds(&groom.strands, groom.head.as_ref());
-        PreviewHair { groom, bounds }
+        Ok(PreviewHair { groom, bounds })
     }
 }
 
@@ -90,10 +97,19 @@ pub fn render(
         return Ok(());
     }
     let groom = &hair.groom;
-    let scene = Scene::framed(hair.bounds, &req.settings.light_preset, groom.head)
-        .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?
-        // Camera and lights turn together, so a preset keeps its look from every side.
-        .orbit_rig(req.settings.orbit_deg);
+    let scene = match &req.settings.scene_file {
+        // A scene file keeps its own camera, lights and environment; the orbit still turns it.
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
+            Scene::from_json(&text, &p.display().to_string(), hair.bounds, groom.head)
+                .map_err(|e| e.to_string())?
+        }
+        None => Scene::framed(hair.bounds, &req.settings.light_preset, groom.head)
+            .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?,
+    }
+    // Camera and lights turn together, so a preset keeps its look from every side.
+    .orbit_rig(req.settings.orbit_deg);
     let settings = RenderSettings {
         width: req.settings.size,
         height: req.settings.size,

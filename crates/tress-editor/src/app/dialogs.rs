@@ -90,6 +90,9 @@ impl EditorApp {
                         }
                     });
                 }
+                Dialog::OpenPreview(what, path) => {
+                    next = self.preview_file_dialog(ui, what, path);
+                }
                 Dialog::Open(mut path) => {
                     ui.heading("Open graph");
                     let r = ui.add(egui::TextEdit::singleline(&mut path).desired_width(520.0));

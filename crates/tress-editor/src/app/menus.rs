@@ -95,6 +95,8 @@ impl EditorApp {
                     }
                 });
                 ui.separator();
+                self.preview_file_menu(ui);
+                ui.separator();
                 if ui.button("Save").clicked() {
                     self.file_save();
                     ui.close();
