@@ -170,6 +170,8 @@ pub struct EditorApp {
     pub canvas_to_screen: egui::emath::TSTransform,
     /// The canvas's area on screen in the last frame.
     pub canvas_rect: egui::Rect,
+    /// The fit actions' prompt and running job (`crate::fit`).
+    pub fit: crate::fit::FitUi,
     preview: Option<PreviewWorker>,
     compare_preview: Option<PreviewWorker>,
     plots: Option<PlotWorker>,
@@ -226,6 +228,7 @@ impl EditorApp {
             quit: false,
             canvas_to_screen: egui::emath::TSTransform::IDENTITY,
             canvas_rect: egui::Rect::NOTHING,
+            fit: crate::fit::FitUi::default(),
             preview: None,
             compare_preview: None,
             plots: None,
@@ -680,6 +683,7 @@ impl EditorApp {
             .show(ui, |ui| self.right_panel(ui));
         egui::CentralPanel::default().show(ui, |ui| self.canvas_ui(ui));
         self.dialogs(&ctx);
+        self.fit_window(&ctx);
 
         self.feed_workers();
         self.update_view_textures(&ctx);
@@ -938,6 +942,7 @@ impl EditorApp {
                     ui.close();
                 }
             });
+            ui.menu_button("Fit", |ui| self.fit_menu(ui));
             ui.separator();
             let mut name = self.state.doc.name.clone();
             ui.label("Material");

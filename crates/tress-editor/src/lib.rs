@@ -9,6 +9,7 @@
 pub mod app;
 pub mod canvas;
 pub mod files;
+pub mod fit;
 pub mod plots;
 pub mod ports;
 pub mod preview;

@@ -1,4 +1,5 @@
-//! The physical fit's error bounds, against the shipped hand-made graphs.
+//! The physical fit's error bounds against the shipped hand-made graphs, its determinism
+//! and its quadrature against a finer one.
 
 use std::path::Path;
 use tress_fit::{fit_physical, PhysicalTarget};
@@ -83,4 +84,43 @@ fn fitted_graphs_beat_the_shipped_ones() {
             e / best
         );
     }
+    // Half the best hand-made graph's error, except black: three quarters of its error is at
+    // grazing pairs the AFC form cannot follow (docs/FIT.md); measured 0.526 there.
+    for (name, e, best, _) in &results {
+        let bound = if name.starts_with("black") { 0.55 } else { 0.5 };
+        assert!(e / best <= bound, "{name}: {e} against {best}");
+    }
+    // The measured errors (docs/FIT.md), a little above: a fit that gets worse fails.
+    let measured = [0.357, 0.432, 0.438, 0.688, 0.388, 0.371];
+    for ((name, e, _, _), m) in results.iter().zip(measured) {
+        assert!(*e <= m + 0.005, "{name}: {e} above the measured {m}");
+    }
+}
+
+#[test]
+fn same_input_same_fit() {
+    let p = materials()[4].1;
+    let a = fit_physical(&p).unwrap();
+    let b = fit_physical(&p).unwrap();
+    assert_eq!(a.afc, b.afc);
+    assert_eq!(a.error, b.error);
+}
+
+#[test]
+fn the_fixed_rule_agrees_with_a_finer_one() {
+    // One AFC set's error on the fixed 32³ rule and on a 64 × 64 × 48 rule.
+    let p = materials()[0].1;
+    let afc = shipped()
+        .into_iter()
+        .find(|(n, _)| n == "blonde")
+        .unwrap()
+        .1;
+    let coarse = PhysicalTarget::new(&p).error_of_afc(&afc);
+    let fine =
+        PhysicalTarget::with_pairs(&p, tress_fit::quadrature::pairs_with(4, 3)).error_of_afc(&afc);
+    eprintln!("32³ {coarse}; 64x64x48 {fine}");
+    assert!(
+        (coarse.total - fine.total).abs() < 0.05 * fine.total,
+        "{coarse} vs {fine}"
+    );
 }
