@@ -1,7 +1,7 @@
 //! `tress fit`: the physical fit's bounds and bytes, the image fit's gain, bad inputs.
 
 mod common;
-use common::{data, root, temp_file, tress_err, tress_ok};
+use common::{root, temp_file, tress_err, tress_ok};
 
 fn out_path(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("tress-fit-test-{}", std::process::id()));

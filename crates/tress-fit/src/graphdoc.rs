@@ -39,11 +39,12 @@ fn node(id: &str, kind: &str, inputs: Vec<(&str, InputValue)>) -> NodeDoc {
     }
 }
 
+/// One lobe node's (id, type, inputs) as the fit writes it.
+pub type LobeNode = (&'static str, &'static str, Vec<(&'static str, InputValue)>);
+
 /// The lobe nodes' inputs of `p`: `(node id, node type, inputs)` for r, tt, trt and glints
 /// (what an editor replaces in an existing graph).
-pub fn lobe_inputs(
-    p: &AfcParams,
-) -> Vec<(&'static str, &'static str, Vec<(&'static str, InputValue)>)> {
+pub fn lobe_inputs(p: &AfcParams) -> Vec<LobeNode> {
     let mut glints = vec![
         ("intensity", num(p.glints.intensity)),
         ("azimuthal_width", num(p.glints.azimuthal_width)),

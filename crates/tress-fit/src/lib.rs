@@ -11,6 +11,10 @@
 //!
 //! No UI and no files: values in, values out (the command line and the editor do the I/O).
 
+// Per-channel and per-pair arithmetic indexes several parallel arrays at once; index loops say
+// that more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 pub mod dual;
 pub mod graphdoc;
 pub mod image;
