@@ -174,6 +174,7 @@ impl EditorApp {
                     ui.close();
                 }
             });
+            ui.menu_button("Fit", |ui| self.fit_menu(ui));
             ui.separator();
             let mut name = self.state.doc.name.clone();
             ui.label("Material");
