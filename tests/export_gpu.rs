@@ -63,11 +63,23 @@ fn rows() -> Vec<Row> {
 }
 
 fn csv(rows: &[Row]) -> String {
-    let mut s = String::from("wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,h,strand,t,root_u,root_v,hairs_in_front\n");
+    let mut s =
+        String::from("wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,h,strand,t,root_u,root_v,hairs_in_front\n");
     for r in rows {
         s.push_str(&format!(
             "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{},{:?},{:?},{:?},{:?}\n",
-            r.wo[0], r.wo[1], r.wo[2], r.wi[0], r.wi[1], r.wi[2], r.h, r.strand, r.t, r.uv[0], r.uv[1], r.n
+            r.wo[0],
+            r.wo[1],
+            r.wo[2],
+            r.wi[0],
+            r.wi[1],
+            r.wi[2],
+            r.h,
+            r.strand,
+            r.t,
+            r.uv[0],
+            r.uv[1],
+            r.n
         ));
     }
     s
@@ -76,12 +88,19 @@ fn csv(rows: &[Row]) -> String {
 /// p_r, p_g, p_b of `tress eval --graph` for every row.
 fn eval(graph: &Path, input: &Path, multiple: bool) -> Vec<[f64; 3]> {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_tress"));
-    cmd.args(["eval", "--graph"]).arg(graph).arg("--input").arg(input);
+    cmd.args(["eval", "--graph"])
+        .arg(graph)
+        .arg("--input")
+        .arg(input);
     if multiple {
         cmd.arg("--multiple");
     }
     let out = cmd.output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout)
         .unwrap()
         .lines()
@@ -100,21 +119,28 @@ struct Gpu {
 }
 
 fn gpu() -> Gpu {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
     let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
         power_preference: wgpu::PowerPreference::HighPerformance,
         force_fallback_adapter: false,
         compatible_surface: None,
         ..Default::default()
     }))
-    .expect("no GPU adapter: install Mesa's Vulkan drivers (scripts/setup-debian) or set WGPU_BACKEND");
+    .expect(
+        "no GPU adapter: install Mesa's Vulkan drivers (scripts/setup-debian) or set WGPU_BACKEND",
+    );
     let name = format!("{:?}", adapter.get_info());
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("tress export check"),
         ..Default::default()
     }))
     .expect("request_device");
-    Gpu { device, queue, name }
+    Gpu {
+        device,
+        queue,
+        name,
+    }
 }
 
 /// The harness: the exported module plus a compute entry point that calls both functions.
@@ -248,7 +274,10 @@ fn graphs() -> Vec<PathBuf> {
     v.push(root.join("crates/tress-export/tests/data/varying.json"));
     // TRESS_EXPORT_GPU_ONLY=name,name picks graphs (for a quick look; CI runs them all).
     if let Ok(only) = std::env::var("TRESS_EXPORT_GPU_ONLY") {
-        v.retain(|p| only.split(',').any(|o| p.file_stem().is_some_and(|s| s == o)));
+        v.retain(|p| {
+            only.split(',')
+                .any(|o| p.file_stem().is_some_and(|s| s == o))
+        });
     }
     v
 }
@@ -264,11 +293,16 @@ fn exported_wgsl_matches_eval_on_the_gpu() {
     std::fs::write(&input, csv(&rows)).unwrap();
     let mut failures = Vec::new();
     for g in graphs() {
-        let module = tress_export::export_file(&g, tress_export::Format::Wgsl, "x.wgsl").map(|o| o.text)
+        let module = tress_export::export_file(&g, tress_export::Format::Wgsl, "x.wgsl")
+            .map(|o| o.text)
             .unwrap_or_else(|e| panic!("{e}"));
         let start = std::time::Instant::now();
         let out = run(&gpu, &module, &rows);
-        eprintln!("{}: GPU compile and run {:.1} s", g.display(), start.elapsed().as_secs_f64());
+        eprintln!(
+            "{}: GPU compile and run {:.1} s",
+            g.display(),
+            start.elapsed().as_secs_f64()
+        );
         let name = g.file_name().unwrap().to_string_lossy().to_string();
         for (multiple, offset) in [(false, 0), (true, 4)] {
             let cpu = eval(&g, &input, multiple);
@@ -286,5 +320,8 @@ fn exported_wgsl_matches_eval_on_the_gpu() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(failures.is_empty(), "GPU vs CPU beyond {TOLERANCE}: {failures:?}");
+    assert!(
+        failures.is_empty(),
+        "GPU vs CPU beyond {TOLERANCE}: {failures:?}"
+    );
 }

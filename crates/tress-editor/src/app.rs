@@ -17,6 +17,7 @@ use crate::state::EditorState;
 use crate::viewer::DroppedFrom;
 
 mod dialogs;
+mod export;
 mod file_ops;
 mod menus;
 mod panels;
@@ -344,6 +345,7 @@ impl EditorApp {
             .show(ui, |ui| self.right_panel(ui));
         egui::CentralPanel::default().show(ui, |ui| self.canvas_ui(ui));
         self.dialogs(&ctx);
+        self.export_window(&ctx);
 
         self.feed_workers();
         self.update_view_textures(&ctx);

@@ -87,7 +87,10 @@ impl std::fmt::Display for ExportError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ExportError::UnknownFormat(s) => {
-                write!(f, "unknown export format '{s}' (expected wgsl, glsl or mtlx)")
+                write!(
+                    f,
+                    "unknown export format '{s}' (expected wgsl, glsl or mtlx)"
+                )
             }
             ExportError::Graph(s) => write!(f, "{s}"),
             ExportError::Unexportable(s) => write!(f, "cannot export: {s}"),
@@ -138,9 +141,8 @@ pub fn export(
 /// file name and the line and column of the node concerned.
 pub fn export_file(path: &Path, format: Format, output_name: &str) -> Result<Output, ExportError> {
     let origin = path.display().to_string();
-    let graph_err = |d: tress_graph::Diagnostics| {
-        ExportError::Graph(d.to_string().trim_end().to_string())
-    };
+    let graph_err =
+        |d: tress_graph::Diagnostics| ExportError::Graph(d.to_string().trim_end().to_string());
     let compiled = tress_graph::compile_file(path).map_err(graph_err)?;
     let doc = tress_graph::load_file(path).map_err(graph_err)?;
     export(&compiled, &doc, format, output_name).map_err(|e| match e {

@@ -69,7 +69,10 @@ fn literal(n: &NodeDoc, name: &str) -> Option<InputValue> {
     if let Some(v) = n.inputs.get(name) {
         return Some(v.clone());
     }
-    let def = node_types().iter().find(|t| t.name == n.kind)?.input(name)?;
+    let def = node_types()
+        .iter()
+        .find(|t| t.name == n.kind)?
+        .input(name)?;
     match def.default {
         DefaultValue::Float(x) => Some(InputValue::Float(x)),
         DefaultValue::Color(c) => Some(InputValue::Color(c)),
@@ -122,7 +125,9 @@ fn physical(compiled: &CompiledMaterial, doc: &Document) -> Result<Output, Expor
              <input name=\"color\" type=\"color3\" value=\"{}, {}, {}\" />\n    \
              <input name=\"azimuthal_roughness\" type=\"float\" value=\"{}\" />\n  \
              </chiang_hair_absorption_from_color>",
-            c[0], c[1], c[2],
+            c[0],
+            c[1],
+            c[2],
             f(params.beta_n)
         );
         absorption = "nodename=\"absorption\"".to_string();
@@ -192,7 +197,11 @@ fn physical(compiled: &CompiledMaterial, doc: &Document) -> Result<Output, Expor
 }
 
 fn finish(s: &mut String, doc: &Document, bsdf: &str) {
-    let name = ident(if doc.name.is_empty() { "tress" } else { &doc.name });
+    let name = ident(if doc.name.is_empty() {
+        "tress"
+    } else {
+        &doc.name
+    });
     let _ = writeln!(
         s,
         "  <surface name=\"hair_surface\" type=\"surfaceshader\">\n    \
@@ -316,9 +325,10 @@ impl<'d> Maps<'d> {
         match literal(n, name) {
             Some(InputValue::Float(x)) => Ok(format!("value=\"{x}, {x}, {x}\"")),
             Some(InputValue::Color(c)) => Ok(format!("value=\"{}, {}, {}\"", c[0], c[1], c[2])),
-            Some(InputValue::Link { from, output }) => {
-                Ok(format!("nodename=\"{}\"", self.node(&from, output.as_deref())?))
-            }
+            Some(InputValue::Link { from, output }) => Ok(format!(
+                "nodename=\"{}\"",
+                self.node(&from, output.as_deref())?
+            )),
             _ => Ok("value=\"0, 0, 0\"".to_string()),
         }
     }
@@ -349,9 +359,13 @@ impl<'d> Maps<'d> {
         if let Some(n) = self.done.get(&key) {
             return Ok(n.clone());
         }
-        let n = node(self.doc, id)
-            .ok_or_else(|| ExportError::Internal(format!("no node '{id}'")))?;
-        let base = format!("map_{}{}", ident(id), output.map(|o| format!("_{}", ident(o))).unwrap_or_default());
+        let n =
+            node(self.doc, id).ok_or_else(|| ExportError::Internal(format!("no node '{id}'")))?;
+        let base = format!(
+            "map_{}{}",
+            ident(id),
+            output.map(|o| format!("_{}", ident(o))).unwrap_or_default()
+        );
         let name = match n.kind.as_str() {
             "color" | "float" => {
                 let v = self.arg(n, "value")?;
@@ -435,7 +449,11 @@ impl<'d> Maps<'d> {
             }
             "hsv_adjust" => {
                 let c = self.arg(n, "color")?;
-                let (h, s, v) = (self.number(n, "hue")?, self.number(n, "saturation")?, self.number(n, "value")?);
+                let (h, s, v) = (
+                    self.number(n, "hue")?,
+                    self.number(n, "saturation")?,
+                    self.number(n, "value")?,
+                );
                 let _ = writeln!(self.xml, "  <hsvadjust name=\"{base}\" type=\"color3\">\n    <input name=\"in\" type=\"color3\" {c} />\n    <input name=\"amount\" type=\"vector3\" value=\"{}, {s}, {v}\" />\n  </hsvadjust>", h / 360.0);
                 base
             }
@@ -464,7 +482,10 @@ impl<'d> Maps<'d> {
         match literal(n, name) {
             Some(InputValue::Link { from, output }) => {
                 let src = self.node(&from, output.as_deref())?;
-                Ok(format!("nodename=\"{}\"", self.extract(&src, &format!("{base}_{name}"))))
+                Ok(format!(
+                    "nodename=\"{}\"",
+                    self.extract(&src, &format!("{base}_{name}"))
+                ))
             }
             Some(InputValue::Float(x)) => Ok(format!("value=\"{x}\"")),
             _ => Ok("value=\"0\"".into()),
@@ -477,7 +498,11 @@ impl<'d> Maps<'d> {
     }
 }
 
-fn afc(compiled: &CompiledMaterial, doc: &Document, companion: &str) -> Result<Output, ExportError> {
+fn afc(
+    compiled: &CompiledMaterial,
+    doc: &Document,
+    companion: &str,
+) -> Result<Output, ExportError> {
     let Material::Afc(a) = compiled.template() else {
         unreachable!("called for AFC graphs")
     };
@@ -494,7 +519,9 @@ fn afc(compiled: &CompiledMaterial, doc: &Document, companion: &str) -> Result<O
         if i.variation == Variation::Constant {
             continue;
         }
-        let Some((nid, inp)) = &i.source else { continue };
+        let Some((nid, inp)) = &i.source else {
+            continue;
+        };
         let n = node(doc, nid).ok_or_else(|| ExportError::Internal(format!("no node '{nid}'")))?;
         let Some(InputValue::Link { from, output }) = n.inputs.get(inp) else {
             continue;
@@ -537,7 +564,11 @@ fn afc(compiled: &CompiledMaterial, doc: &Document, companion: &str) -> Result<O
         }
     }
     for (k, ty) in MULTIPLE_INPUTS {
-        let _ = writeln!(s, "    <input name=\"{k}\" type=\"{ty}\" value=\"{}\" />", multiple_value(&multiple, k));
+        let _ = writeln!(
+            s,
+            "    <input name=\"{k}\" type=\"{ty}\" value=\"{}\" />",
+            multiple_value(&multiple, k)
+        );
     }
     s.push_str(
         "    <input name=\"hairs_in_front\" type=\"float\" value=\"0.0\" doc=\"hairs between the point and the light (the renderer's count)\" />\n    \
@@ -562,10 +593,17 @@ fn afc(compiled: &CompiledMaterial, doc: &Document, companion: &str) -> Result<O
             let name = format!("{prefix}{k}");
             match linked.get(&name) {
                 Some(src) => {
-                    let _ = writeln!(s, "    <input name=\"{name}\" type=\"{ty}\" nodename=\"{src}\" />");
+                    let _ = writeln!(
+                        s,
+                        "    <input name=\"{name}\" type=\"{ty}\" nodename=\"{src}\" />"
+                    );
                 }
                 None => {
-                    let _ = writeln!(s, "    <input name=\"{name}\" type=\"{ty}\" value=\"{}\" />", lobe_value(p, k));
+                    let _ = writeln!(
+                        s,
+                        "    <input name=\"{name}\" type=\"{ty}\" value=\"{}\" />",
+                        lobe_value(p, k)
+                    );
                 }
             }
         }
@@ -573,10 +611,17 @@ fn afc(compiled: &CompiledMaterial, doc: &Document, companion: &str) -> Result<O
     for (k, ty) in MULTIPLE_INPUTS {
         match linked.get(k) {
             Some(src) => {
-                let _ = writeln!(s, "    <input name=\"{k}\" type=\"{ty}\" nodename=\"{src}\" />");
+                let _ = writeln!(
+                    s,
+                    "    <input name=\"{k}\" type=\"{ty}\" nodename=\"{src}\" />"
+                );
             }
             None => {
-                let _ = writeln!(s, "    <input name=\"{k}\" type=\"{ty}\" value=\"{}\" />", multiple_value(&multiple, k));
+                let _ = writeln!(
+                    s,
+                    "    <input name=\"{k}\" type=\"{ty}\" value=\"{}\" />",
+                    multiple_value(&multiple, k)
+                );
             }
         }
     }

@@ -4,8 +4,7 @@
 use crate::ExportError;
 use std::fmt::Write as _;
 use tress_graph::{
-    CompiledMaterial, Document, LobeKind, LobeSet, PatchField, ProgramMath, ProgramOp,
-    ProgramView,
+    CompiledMaterial, Document, LobeKind, LobeSet, PatchField, ProgramMath, ProgramOp, ProgramView,
 };
 use tress_shading::afc::AfcParams;
 use tress_shading::dual::{LobeTables, MultipleParams, PhysicalTables, TABLE_SIZE};
@@ -433,7 +432,12 @@ fn material_fn(view: &ProgramView, kind: &Kind) -> String {
                     LobeSet::Single => "single",
                     LobeSet::Multiple => "multiple_lobes",
                 };
-                Some((format!("m.{rec}.{f}"), color, f == "seed", f == "glint_color"))
+                Some((
+                    format!("m.{rec}.{f}"),
+                    color,
+                    f == "seed",
+                    f == "glint_color",
+                ))
             }
         } else if let Some((f, color)) = dual_field(p.field) {
             has_multiple.then(|| (format!("m.multiple.{f}"), color, false, false))
@@ -449,7 +453,11 @@ fn material_fn(view: &ProgramView, kind: &Kind) -> String {
         if color {
             let _ = writeln!(s, "    {dst} = p{i};");
             if glint_color {
-                let _ = writeln!(s, "    {} = 1u;", dst.replace("glint_color", "glint_own_color"));
+                let _ = writeln!(
+                    s,
+                    "    {} = 1u;",
+                    dst.replace("glint_color", "glint_own_color")
+                );
             }
         } else if seed {
             let _ = writeln!(s, "    {dst} = u32(clamp(p{i}.x, 0.0, 4294967040.0));");
@@ -463,9 +471,9 @@ fn material_fn(view: &ProgramView, kind: &Kind) -> String {
 
 /// Whether a patch writes the longitudinal shape (shift or width of R, TT, TRT) of `set`.
 fn writes_longitudinal(view: &ProgramView, set: LobeSet) -> bool {
-    view.patches.iter().any(|p| {
-        matches!(p.field, PatchField::Shift(s, _) | PatchField::Width(s, _) if s == set)
-    })
+    view.patches
+        .iter()
+        .any(|p| matches!(p.field, PatchField::Shift(s, _) | PatchField::Width(s, _) if s == set))
 }
 
 /// The node and input that make a physical parameter vary, for the refusal message.
@@ -496,7 +504,8 @@ fn gl16() -> String {
 }
 
 /// L(θ) by quadrature, for lobe shapes that vary over the hair (or come from a MaterialX node).
-const QUADRATURE_LONGITUDINAL: &str = "\n// The lobe shapes vary: L(θ) by quadrature at the two table inclinations around θ_i,\n\
+const QUADRATURE_LONGITUDINAL: &str =
+    "\n// The lobe shapes vary: L(θ) by quadrature at the two table inclinations around θ_i,\n\
      // interpolated (tress_shading::dual::LobeTables).\n\
      fn tress_afc_longitudinal_at(lobes: TressLobes, theta: f32) -> vec3<f32> {\n\
      \x20   let lk = tress_table_lookup(theta);\n\
@@ -611,14 +620,7 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
                 let rows: Vec<String> = tables
                     .longitudinal
                     .iter()
-                    .map(|l| {
-                        format!(
-                            "vec3<f32>({}, {}, {})",
-                            lit(l[0]),
-                            lit(l[1]),
-                            lit(l[2])
-                        )
-                    })
+                    .map(|l| format!("vec3<f32>({}, {}, {})", lit(l[0]), lit(l[1]), lit(l[2])))
                     .collect();
                 let _ = writeln!(
                     out,
@@ -644,7 +646,11 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
             );
         }
         Kind::Physical { params, .. } => {
-            if view.patches.iter().any(|p| physical_field(p.field).is_some()) {
+            if view
+                .patches
+                .iter()
+                .any(|p| physical_field(p.field).is_some())
+            {
                 return Err(ExportError::Unexportable(format!(
                     "{} varies over the hair: the physical dual-scattering tables are baked per \
                      fiber, so a physical graph exports only with constant fiber parameters",

@@ -17,7 +17,9 @@ fn graphs() -> Vec<PathBuf> {
 #[test]
 fn every_shipped_graph_exports_valid_wgsl() {
     for g in graphs() {
-        let src = export_file(&g, Format::Wgsl, "x.wgsl").map(|o| o.text).unwrap_or_else(|e| panic!("{}: {e}", g.display()));
+        let src = export_file(&g, Format::Wgsl, "x.wgsl")
+            .map(|o| o.text)
+            .unwrap_or_else(|e| panic!("{}: {e}", g.display()));
         if let Err(e) = validate_wgsl(&src) {
             std::fs::write(std::env::temp_dir().join("tress_bad.wgsl"), &src).unwrap();
             panic!("{}: {e}", g.display());

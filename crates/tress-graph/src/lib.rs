@@ -20,9 +20,7 @@ pub mod registry;
 mod texture;
 mod validate;
 
-pub use compile::view::{
-    LobeSet, PatchField, ProgramMath, ProgramOp, ProgramPatch, ProgramView,
-};
+pub use compile::view::{LobeSet, PatchField, ProgramMath, ProgramOp, ProgramPatch, ProgramView};
 pub use compile::{
     compile, compile_file, CompiledMaterial, MaterialInput, MaterialScratch, ShadingContext,
     StrandValues, Variation, GLINT_ANGLE_STEP_DEG,

@@ -103,6 +103,10 @@ impl EditorApp {
                     self.dialog = Some(Dialog::SaveAs(self.suggest_path(), None));
                     ui.close();
                 }
+                if ui.button("Export material…").clicked() {
+                    self.open_export(ui.ctx());
+                    ui.close();
+                }
                 ui.separator();
                 if ui.button("Quit").clicked() {
                     self.request_quit();

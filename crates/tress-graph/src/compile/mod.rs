@@ -34,9 +34,9 @@ mod material;
 mod patch;
 mod program;
 mod range;
-pub mod view;
 #[cfg(test)]
 mod tests;
+pub mod view;
 
 pub use lower::{compile, compile_file};
 pub use material::{CompiledMaterial, MaterialInput, MaterialScratch, StrandValues, Variation};
