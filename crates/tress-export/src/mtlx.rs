@@ -109,7 +109,7 @@ fn physical(compiled: &CompiledMaterial, doc: &Document) -> Result<Output, Expor
         .iter()
         .find(|n| n.kind == "physical_hair")
         .ok_or_else(|| ExportError::Internal("no physical_hair node".into()))?;
-    let given = |k: &str| fiber.inputs.get(k).is_some();
+    let given = |k: &str| fiber.inputs.contains_key(k);
     let mut s = header(doc);
     let absorption;
     if given("color") {

@@ -669,19 +669,47 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
                     vals.extend(r.scatter[l].to_array());
                 }
             }
-            let items: Vec<String> = vals.iter().map(|v| lit(*v)).collect();
+            // One switch case per table row (a jump table): GPU compilers copy a large
+            // constant or private array per call or per invocation, which on a software
+            // rasterizer costs minutes.
+            let v3 = |a: &[f32]| format!("vec3<f32>({}, {}, {})", lit(a[0]), lit(a[1]), lit(a[2]));
+            let mut cases = String::new();
+            for (k, row) in vals.chunks(44).enumerate() {
+                let lobe = |l: usize| &row[11 * l..11 * l + 11];
+                let arr = |off: usize| {
+                    format!(
+                        "array<vec3<f32>, 4>({}, {}, {}, {})",
+                        v3(&lobe(0)[off..]),
+                        v3(&lobe(1)[off..]),
+                        v3(&lobe(2)[off..]),
+                        v3(&lobe(3)[off..])
+                    )
+                };
+                let v4 = |off: usize| {
+                    format!(
+                        "vec4<f32>({}, {}, {}, {})",
+                        lit(lobe(0)[off]),
+                        lit(lobe(1)[off]),
+                        lit(lobe(2)[off]),
+                        lit(lobe(3)[off])
+                    )
+                };
+                let _ = writeln!(
+                    cases,
+                    "        case {k}u: {{ return TressPhysicalRow({}, {}, {}, {}, {}); }}",
+                    arr(0),
+                    arr(3),
+                    v4(6),
+                    v4(7),
+                    arr(8)
+                );
+            }
             let _ = writeln!(
                 out,
-                "\n// The physical dual-scattering table of this fiber: {TABLE_SIZE} rows of 4 lobes × (back rgb,\n\
-                 // forward rgb, shift, variance, scatter rgb).\nvar<private> TRESS_PHYS_TABLE: array<f32, {}> = array<f32, {}>(\n    {}\n);\n\n\
-                 fn tress_phys_table(i: u32) -> f32 {{\n    return TRESS_PHYS_TABLE[i];\n}}\n",
-                vals.len(),
-                vals.len(),
-                items
-                    .chunks(11)
-                    .map(|c| c.join(", "))
-                    .collect::<Vec<_>>()
-                    .join(",\n    ")
+                "\n// The physical dual-scattering table of this fiber: {TABLE_SIZE} rows (per lobe R, TT, TRT,\n\
+                 // residual: back and forward integrals, θ_h mean and variance, forward-scattering weight).\n\
+                 fn tress_physical_row(k: u32) -> TressPhysicalRow {{\n    switch k {{\n{cases}\
+                 \x20       default: {{ return TressPhysicalRow(array<vec3<f32>, 4>(), array<vec3<f32>, 4>(), vec4<f32>(), vec4<f32>(), array<vec3<f32>, 4>()); }}\n    }}\n}}\n"
             );
             out.push_str(&material_fn(&view, &kind));
             out.push_str(

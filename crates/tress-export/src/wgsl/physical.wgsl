@@ -148,20 +148,6 @@ struct TressPhysicalRow {
     scatter: array<vec3<f32>, 4>,
 }
 
-fn tress_physical_row(k: u32) -> TressPhysicalRow {
-    let b = 44u * k;
-    var r: TressPhysicalRow;
-    for (var l = 0u; l < 4u; l = l + 1u) {
-        let o = b + 11u * l;
-        r.back[l] = vec3<f32>(tress_phys_table(o), tress_phys_table(o + 1u), tress_phys_table(o + 2u));
-        r.forward[l] = vec3<f32>(tress_phys_table(o + 3u), tress_phys_table(o + 4u), tress_phys_table(o + 5u));
-        r.shift[l] = tress_phys_table(o + 6u);
-        r.var_[l] = tress_phys_table(o + 7u);
-        r.scatter[l] = vec3<f32>(tress_phys_table(o + 8u), tress_phys_table(o + 9u), tress_phys_table(o + 10u));
-    }
-    return r;
-}
-
 fn tress_physical_row_at(theta: f32) -> TressPhysicalRow {
     let lk = tress_table_lookup(theta);
     let a = tress_physical_row(lk.i);
