@@ -255,7 +255,7 @@ fn worst(cpu: &[[f64; 3]], gpu: &[f32], offset: usize) -> (f64, usize, usize) {
         for (k, r) in cpu.iter().enumerate() {
             let g = f64::from(gpu[k * OUT + offset + c]);
             let e = (g - r[c]).abs() / r[c].abs().max(floor);
-            if !(e <= worst.0) {
+            if e.is_nan() || e > worst.0 {
                 worst = (if e.is_nan() { f64::INFINITY } else { e }, k, c);
             }
         }
@@ -314,7 +314,7 @@ fn exported_wgsl_matches_eval_on_the_gpu() {
                 cpu[k][c],
                 out[k * OUT + offset + c]
             );
-            if !(e <= TOLERANCE) {
+            if e.is_nan() || e > TOLERANCE {
                 failures.push(format!("{name} {what}: {e:.3e} at row {k}"));
             }
         }
