@@ -17,6 +17,7 @@ use crate::state::EditorState;
 use crate::viewer::DroppedFrom;
 
 mod dialogs;
+mod export;
 mod file_ops;
 mod grooms;
 mod menus;
@@ -355,6 +356,7 @@ impl EditorApp {
         egui::CentralPanel::default().show(ui, |ui| self.canvas_ui(ui));
         self.dialogs(&ctx);
         self.fit_window(&ctx);
+        self.export_window(&ctx);
 
         self.feed_workers();
         self.update_view_textures(&ctx);

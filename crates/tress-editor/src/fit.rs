@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use tress_fit::image::{ImageFitOptions, ImageTarget, TargetSpace, View};
 use tress_graph::{Document, InputValue};
-use tress_render::{RenderSettings, Scene};
+use tress_render::RenderSettings;
 use tress_shading::afc::AfcParams;
 use tress_shading::material::Material;
 
@@ -109,10 +109,8 @@ impl FitJob {
         FitJob::spawn("Fit to image", wake, move |cancel, progress| {
             let target_img = read_target(&target)?;
             let params = tress_fit::image::select_params(&doc, None)?;
-            let hair = PreviewHair::new(&settings);
-            let scene = Scene::framed(hair.bounds, &settings.light_preset, hair.groom.head)
-                .ok_or_else(|| format!("unknown light preset `{}`", settings.light_preset))?
-                .orbit_rig(settings.orbit_deg);
+            let hair = PreviewHair::new(&settings)?;
+            let scene = crate::render_glue::preview_scene(&settings, &hair)?;
             let rs = RenderSettings {
                 width: settings.size,
                 height: settings.size,

@@ -97,19 +97,7 @@ pub fn render(
         return Ok(());
     }
     let groom = &hair.groom;
-    let scene = match &req.settings.scene_file {
-        // A scene file keeps its own camera, lights and environment; the orbit still turns it.
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("{}: cannot read: {e}", p.display()))?;
-            Scene::from_json(&text, &p.display().to_string(), hair.bounds, groom.head)
-                .map_err(|e| e.to_string())?
-        }
-        None => Scene::framed(hair.bounds, &req.settings.light_preset, groom.head)
-            .ok_or_else(|| format!("unknown light preset `{}`", req.settings.light_preset))?,
-    }
-    // Camera and lights turn together, so a preset keeps its look from every side.
-    .orbit_rig(req.settings.orbit_deg);
+    let scene = preview_scene(&req.settings, hair)?;
     let settings = RenderSettings {
         width: req.settings.size,
         height: req.settings.size,
@@ -139,4 +127,22 @@ pub fn render(
         Ok(_) | Err(tress_render::RenderError::Cancelled) => Ok(()),
         Err(e) => Err(e.to_string()),
     }
+}
+
+/// The scene the preview shows (and the image fit sees): the chosen scene file with its own
+/// camera, lights and environment, or the light preset framed on the hair; turned by the orbit.
+pub fn preview_scene(settings: &PreviewSettings, hair: &PreviewHair) -> Result<Scene, String> {
+    let groom = &hair.groom;
+    let scene = match &settings.scene_file {
+        Some(p) => {
+            let text = tress_io::read_text_bounded(p, tress_io::limits::SCENE_BYTES)
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            Scene::from_json(&text, &p.display().to_string(), hair.bounds, groom.head)
+                .map_err(|e| e.to_string())?
+        }
+        None => Scene::framed(hair.bounds, &settings.light_preset, groom.head)
+            .ok_or_else(|| format!("unknown light preset `{}`", settings.light_preset))?,
+    };
+    // Camera and lights turn together, so a preset keeps its look from every side.
+    Ok(scene.orbit_rig(settings.orbit_deg))
 }

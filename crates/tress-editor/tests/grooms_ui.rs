@@ -113,5 +113,5 @@ fn the_preview_reads_the_chosen_groom() {
         groom_file: Some(repo("no/such.usda")),
         ..PreviewSettings::default()
     };
-    assert!(PreviewHair::new(&bad).unwrap_err().contains("such.usda"));
+    assert!(matches!(PreviewHair::new(&bad), Err(e) if e.contains("such.usda")));
 }
