@@ -201,7 +201,11 @@ fn locate(text: &str, byte: u64) -> (u64, usize) {
     while text[start..].starts_with(['\r', '\n']) {
         start += 1;
     }
-    let line = text.as_bytes()[..start].iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+    let line = text.as_bytes()[..start]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count() as u64
+        + 1;
     (line, start)
 }
 

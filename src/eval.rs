@@ -54,6 +54,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
         Model::Afc(path) => {
             let material: AfcMaterial = json_params::load(path)?;
             validate_afc(&material, &path.display().to_string())?;
+            crate::check::print_afc_warnings(path, &material);
             out.push_str(&afc_header(args));
             for row in &rows {
                 afc_row(&material, row, args, &cache, &mut out);
@@ -61,6 +62,7 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
         }
         Model::Graph(path) => {
             let compiled = compile_graph(path)?;
+            crate::check::print_graph_warnings(path);
             let context = |row: &DirRow| ShadingContext {
                 strand: row.strand,
                 t: row.t,

@@ -38,10 +38,7 @@ pub fn run(a: &MergeArgs) -> CliResult {
         )));
     }
     let inputs: Vec<PathBuf> = a.tiles.iter().map(|t| name(t)).collect();
-    crate::error::refuse_output_over_input(
-        &output,
-        inputs.iter().map(|p| ("band", p.as_path())),
-    )?;
+    crate::error::refuse_output_over_input(&output, inputs.iter().map(|p| ("band", p.as_path())))?;
     let mut tiles = Vec::with_capacity(a.tiles.len());
     for t in &a.tiles {
         let path = name(t);

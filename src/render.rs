@@ -243,10 +243,13 @@ pub fn build_scene(
 ) -> CliResult<Scene> {
     let bounds = tress_render::framing_bounds(strands, head.as_ref());
     let mut scene = match scene_file {
-        Some(path) => {
-            Scene::from_json(&read_text(path, tress_io::limits::SCENE_BYTES)?, &path.display().to_string(), bounds, head)
-                .map_err(|e| CliError::new(e.to_string()))?
-        }
+        Some(path) => Scene::from_json(
+            &read_text(path, tress_io::limits::SCENE_BYTES)?,
+            &path.display().to_string(),
+            bounds,
+            head,
+        )
+        .map_err(|e| CliError::new(e.to_string()))?,
         None => Scene::framed(bounds, "three_point", head).expect("three_point is a preset"),
     };
     if let Some(name) = lights {
@@ -709,7 +712,11 @@ fn procedural_points(hair: &str, strands: Option<usize>) -> Option<usize> {
         "ball" => GroomParams::ball(),
         _ => return None,
     };
-    Some(strands.unwrap_or(p.strands).saturating_mul(p.points_per_strand))
+    Some(
+        strands
+            .unwrap_or(p.strands)
+            .saturating_mul(p.points_per_strand),
+    )
 }
 
 /// A render for a message: `render: 100000000 strands (2400000000 points) at 512x512`.
@@ -858,8 +865,9 @@ pub fn run(a: &RenderArgs) -> CliResult {
                         CliError::new(format!("{}: cannot write: {e}", p.display()))
                     })?;
                 }
-                set.commit()
-                    .map_err(|e| CliError::new(format!("{}: cannot write: {e}", a.output.display())))?;
+                set.commit().map_err(|e| {
+                    CliError::new(format!("{}: cannot write: {e}", a.output.display()))
+                })?;
             }
         }
     }

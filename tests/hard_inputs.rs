@@ -29,9 +29,8 @@ fn names(d: &Path) -> Vec<String> {
 
 /// A graph whose TT color runs through a chain of `n` linked math nodes.
 fn chain_graph(n: usize) -> String {
-    let mut nodes = vec![
-        r#"{"id": "c0", "type": "color", "inputs": {"value": [0.5, 0.4, 0.3]}}"#.to_string(),
-    ];
+    let mut nodes =
+        vec![r#"{"id": "c0", "type": "color", "inputs": {"value": [0.5, 0.4, 0.3]}}"#.to_string()];
     for i in 1..n {
         nodes.push(format!(
             r#"{{"id": "c{i}", "type": "math", "inputs": {{"operation": "add", "a": {{"from": "c{}"}}, "b": [0, 0, 0]}}}}"#,
@@ -57,13 +56,19 @@ fn a_chain_of_30000_nodes_is_too_large_not_a_stack_overflow() {
     let g = d.join("chain30k.json");
     std::fs::write(&g, chain_graph(30_000)).unwrap();
     let err = tress_err(&["check", s(&g)]);
-    assert!(err.contains("chain30k.json") && err.contains("too large"), "{err}");
+    assert!(
+        err.contains("chain30k.json") && err.contains("too large"),
+        "{err}"
+    );
     // A deep chain that fits compiles to the right color: 300 links (past the compiler's
     // recursion depth of 256) adding zero keep TT's color (0.5, 0.4, 0.3).
     let g = d.join("chain300.json");
     std::fs::write(&g, chain_graph(300)).unwrap();
     let out = tress_ok(&["check", s(&g)]);
-    assert!(out.contains("0.5, 0.4, 0.3") || out.contains("0.5 0.4 0.3"), "{out}");
+    assert!(
+        out.contains("0.5, 0.4, 0.3") || out.contains("0.5 0.4 0.3"),
+        "{out}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
@@ -73,7 +78,11 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         c ^= u32::from(b);
         for _ in 0..8 {
-            c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 != 0 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
         }
     }
     !c
@@ -130,27 +139,57 @@ fn strand_counts_are_estimated_before_allocating() {
     let out = d.join("x.png");
     let hair = d.join("x.hair");
     for args in [
-        vec!["render", "graphs/blonde.json", "--strands", "100000000", "-o", s(&out)],
+        vec![
+            "render",
+            "graphs/blonde.json",
+            "--strands",
+            "100000000",
+            "-o",
+            s(&out),
+        ],
         vec!["hair", "generate", "--strands", "100000000", "-o", s(&hair)],
     ] {
         let err = tress_err(&args);
         assert!(
-            err.contains("100000000 strands") && err.contains("GiB") && err.contains("--max-memory"),
+            err.contains("100000000 strands")
+                && err.contains("GiB")
+                && err.contains("--max-memory"),
             "{err}"
         );
     }
     // The estimate is proportional: 1e8 strands × 24 points × 48 bytes ≈ 107 GiB to groom.
     let err = tress_err(&[
-        "hair", "generate", "--strands", "100000000", "--max-memory", "100G", "-o", s(&hair),
+        "hair",
+        "generate",
+        "--strands",
+        "100000000",
+        "--max-memory",
+        "100G",
+        "-o",
+        s(&hair),
     ]);
     assert!(err.contains("107.3 GiB"), "{err}");
     // A small limit refuses a small groom too; raising it lets the groom through.
     let err = tress_err(&[
-        "hair", "generate", "--strands", "1000", "--max-memory", "1M", "-o", s(&hair),
+        "hair",
+        "generate",
+        "--strands",
+        "1000",
+        "--max-memory",
+        "1M",
+        "-o",
+        s(&hair),
     ]);
     assert!(err.contains("1000 strands"), "{err}");
     tress_ok(&[
-        "hair", "generate", "--strands", "1000", "--max-memory", "1G", "-o", s(&hair),
+        "hair",
+        "generate",
+        "--strands",
+        "1000",
+        "--max-memory",
+        "1G",
+        "-o",
+        s(&hair),
     ]);
     assert_eq!(names(&d), ["x.hair"]);
     std::fs::remove_dir_all(&d).unwrap();
@@ -162,19 +201,38 @@ fn image_sizes_are_estimated_and_large_beauty_pngs_render_in_bands() {
     let out = d.join("big.png");
     // Every AOV of 8192² is kept whole: refused under 4 GiB, with the estimate.
     let err = tress_err(&[
-        "render", "graphs/blonde.json", "--size", "8192x8192", "--aovs", "--max-memory", "4G",
-        "-o", s(&out),
+        "render",
+        "graphs/blonde.json",
+        "--size",
+        "8192x8192",
+        "--aovs",
+        "--max-memory",
+        "4G",
+        "-o",
+        s(&out),
     ]);
     assert!(err.contains("8192x8192") && err.contains("GiB"), "{err}");
     let err = tress_err(&[
-        "render", "graphs/blonde.json", "--size", "8192x8192", "-o", s(&d.join("big.exr")),
-        "--max-memory", "4G",
+        "render",
+        "graphs/blonde.json",
+        "--size",
+        "8192x8192",
+        "-o",
+        s(&d.join("big.exr")),
+        "--max-memory",
+        "4G",
     ]);
     assert!(err.contains("GiB"), "{err}");
     // The beauty PNG alone is rendered band by band: its estimate fits in 4 GiB (measured by
     // hand: see docs/ARCHITECTURE.md), but not in 256 MiB.
     let err = tress_err(&[
-        "render", "graphs/blonde.json", "--size", "8192x8192", "--max-memory", "256M", "-o",
+        "render",
+        "graphs/blonde.json",
+        "--size",
+        "8192x8192",
+        "--max-memory",
+        "256M",
+        "-o",
         s(&out),
     ]);
     let gib: f64 = err
@@ -188,8 +246,16 @@ fn image_sizes_are_estimated_and_large_beauty_pngs_render_in_bands() {
     // Just past the banding threshold (2048²), the banded beauty PNG is byte for byte the
     // beauty of the whole-image render that `--aovs` makes.
     let base = [
-        "render", "graphs/blonde.json", "--hair", "ball", "--strands", "60", "--samples", "1",
-        "--size", "2049x2048",
+        "render",
+        "graphs/blonde.json",
+        "--hair",
+        "ball",
+        "--strands",
+        "60",
+        "--samples",
+        "1",
+        "--size",
+        "2049x2048",
     ];
     let banded = d.join("banded.png");
     let whole = d.join("whole.png");
@@ -216,14 +282,28 @@ fn an_output_that_is_an_input_is_refused() {
     let err = tress_err(&["plot", s(&g), "--kind", "azimuthal", "-o", s(&dotted)]);
     assert!(err.contains("is the graph"), "{err}");
     let err = tress_err(&[
-        "plot", "graphs/blonde.json", "--kind", "azimuthal", "--compare", s(&g), "-o", s(&g),
+        "plot",
+        "graphs/blonde.json",
+        "--kind",
+        "azimuthal",
+        "--compare",
+        s(&g),
+        "-o",
+        s(&g),
     ]);
     assert!(err.contains("--compare graph"), "{err}");
     // An AOV file named like the scene.
     let scene = d.join("shot.tt.png");
     std::fs::write(&scene, "{}").unwrap();
     let err = tress_err(&[
-        "render", "graphs/blonde.json", "--scene", s(&scene), "--size", "16x16", "--aovs", "-o",
+        "render",
+        "graphs/blonde.json",
+        "--scene",
+        s(&scene),
+        "--size",
+        "16x16",
+        "--aovs",
+        "-o",
         s(&d.join("shot.png")),
     ]);
     assert!(err.contains("is the scene"), "{err}");
@@ -311,8 +391,14 @@ fn scene_magnitudes_that_overflow_are_refused() {
     let d = scratch("scene");
     let out = d.join("x.png");
     let cases = [
-        (r#"{"head": {"center": [0,0,0], "radii": [1e-20, 1e-20, 1e-20]}}"#, "head.radii"),
-        (r#"{"head": {"center": [0,0,0], "radii": [1e30, 9, 9]}}"#, "head.radii"),
+        (
+            r#"{"head": {"center": [0,0,0], "radii": [1e-20, 1e-20, 1e-20]}}"#,
+            "head.radii",
+        ),
+        (
+            r#"{"head": {"center": [0,0,0], "radii": [1e30, 9, 9]}}"#,
+            "head.radii",
+        ),
         (
             r#"{"lights": [{"type": "point", "position": [1e20, 0, 0], "color": [1,1,1], "intensity": 1}]}"#,
             "lights[0].position",
@@ -325,24 +411,54 @@ fn scene_magnitudes_that_overflow_are_refused() {
     for (i, (scene, field)) in cases.iter().enumerate() {
         let p = d.join(format!("scene{i}.json"));
         std::fs::write(&p, scene).unwrap();
-        let err = tress_err(&["render", "graphs/blonde.json", "--scene", s(&p), "-o", s(&out)]);
-        assert!(err.contains(&format!("scene{i}.json")) && err.contains(field), "{err}");
+        let err = tress_err(&[
+            "render",
+            "graphs/blonde.json",
+            "--scene",
+            s(&p),
+            "-o",
+            s(&out),
+        ]);
+        assert!(
+            err.contains(&format!("scene{i}.json")) && err.contains(field),
+            "{err}"
+        );
     }
     // `"lights": []` is no light: only the head's and background's pixels, no hair highlight,
     // while the default rig lights the same hair.
     let dark = d.join("dark.json");
-    std::fs::write(&dark, r#"{"lights": [], "background": [0, 0, 0], "head": null}"#).unwrap();
+    std::fs::write(
+        &dark,
+        r#"{"lights": [], "background": [0, 0, 0], "head": null}"#,
+    )
+    .unwrap();
     let lit = d.join("lit.json");
     std::fs::write(&lit, r#"{"background": [0, 0, 0], "head": null}"#).unwrap();
     let mut sums = Vec::new();
     for (scene, name) in [(&dark, "dark.png"), (&lit, "lit.png")] {
         let p = d.join(name);
         tress_ok(&[
-            "render", "graphs/blonde.json", "--hair", "ball", "--strands", "300", "--size",
-            "32x32", "--samples", "1", "--scene", s(scene), "-o", s(&p),
+            "render",
+            "graphs/blonde.json",
+            "--hair",
+            "ball",
+            "--strands",
+            "300",
+            "--size",
+            "32x32",
+            "--samples",
+            "1",
+            "--scene",
+            s(scene),
+            "-o",
+            s(&p),
         ]);
         let img = image::open(&p).unwrap().to_rgb8();
-        sums.push(img.pixels().map(|p| p.0.iter().map(|&c| u64::from(c)).sum::<u64>()).sum::<u64>());
+        sums.push(
+            img.pixels()
+                .map(|p| p.0.iter().map(|&c| u64::from(c)).sum::<u64>())
+                .sum::<u64>(),
+        );
     }
     assert_eq!(sums[0], 0, "no lights, black background: black");
     assert!(sums[1] > 0, "{sums:?}");
@@ -354,11 +470,17 @@ fn non_unit_directions_are_normalized_for_both_models_and_zero_is_refused() {
     let d = scratch("dirs");
     let long = d.join("long.csv");
     let unit = d.join("unit.csv");
-    std::fs::write(&long, "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n2,0,0,0,3,0\n0,0.5,0.5,0,-7,0\n")
-        .unwrap();
+    std::fs::write(
+        &long,
+        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n2,0,0,0,3,0\n0,0.5,0.5,0,-7,0\n",
+    )
+    .unwrap();
     let r = 0.5f64.sqrt();
-    std::fs::write(&unit, format!("wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n1,0,0,0,1,0\n0,{r},{r},0,-1,0\n"))
-        .unwrap();
+    std::fs::write(
+        &unit,
+        format!("wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n1,0,0,0,1,0\n0,{r},{r},0,-1,0\n"),
+    )
+    .unwrap();
     let afc = data("afc/blonde.json");
     let physical = data("physical_brown.json");
     for (model, params) in [("--afc", &afc), ("--physical", &physical)] {
@@ -369,12 +491,19 @@ fn non_unit_directions_are_normalized_for_both_models_and_zero_is_refused() {
         for (x, y) in a.iter().zip(&b) {
             for (k, v) in x {
                 let (p, q): (f64, f64) = (v.parse().unwrap(), y[k].parse().unwrap());
-                assert!((p - q).abs() <= 1e-5 * q.abs().max(1e-6), "{model} {k}: {p} vs {q}");
+                assert!(
+                    (p - q).abs() <= 1e-5 * q.abs().max(1e-6),
+                    "{model} {k}: {p} vs {q}"
+                );
             }
         }
     }
     let zero = d.join("zero.csv");
-    std::fs::write(&zero, "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n0,1,0,0,1,0\n0,0,0,0,1,0\n").unwrap();
+    std::fs::write(
+        &zero,
+        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n0,1,0,0,1,0\n0,0,0,0,1,0\n",
+    )
+    .unwrap();
     for (model, params) in [("--afc", &afc), ("--physical", &physical)] {
         let err = tress_err(&["eval", model, s(params), "--input", s(&zero)]);
         assert!(err.contains("zero.csv:3:1: wo"), "{err}");
@@ -423,15 +552,28 @@ fn aov_pngs_are_written_all_or_nothing() {
     // One AOV's name is taken by a directory: the set fails before any file is replaced.
     std::fs::create_dir(d.join("shot.trt.png")).unwrap();
     let base = [
-        "render", "graphs/blonde.json", "--hair", "ball", "--strands", "200", "--size", "24x24",
-        "--samples", "1", "--aovs",
+        "render",
+        "graphs/blonde.json",
+        "--hair",
+        "ball",
+        "--strands",
+        "200",
+        "--size",
+        "24x24",
+        "--samples",
+        "1",
+        "--aovs",
     ];
     let mut args = base.to_vec();
     let out = d.join("shot.png");
     args.extend(["-o", s(&out)]);
     let err = tress_err(&args);
     assert!(err.contains("shot.trt.png"), "{err}");
-    assert_eq!(names(&d), ["shot.trt.png"], "no AOV written, no temporary left");
+    assert_eq!(
+        names(&d),
+        ["shot.trt.png"],
+        "no AOV written, no temporary left"
+    );
     std::fs::remove_dir(d.join("shot.trt.png")).unwrap();
     // A temporary file a killed run left (its process is gone) is removed by the next run.
     let stale = d.join(".shot.png.tress-tmp-99999999-0");
@@ -471,11 +613,21 @@ fn csv_as_people_write_it() {
     )
     .unwrap();
     let err = tress_err(&["eval", "--afc", s(&afc), "--input", s(&bad)]);
-    assert!(err.contains("bad.csv:3:17:") && err.contains("wi_y"), "{err}");
+    assert!(
+        err.contains("bad.csv:3:17:") && err.contains("wi_y"),
+        "{err}"
+    );
     // A cell with a control character is escaped in the message.
-    std::fs::write(&bad, "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n0,1,0,0,\"\u{1b}[31m\",0\n").unwrap();
+    std::fs::write(
+        &bad,
+        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n0,1,0,0,\"\u{1b}[31m\",0\n",
+    )
+    .unwrap();
     let err = tress_err(&["eval", "--afc", s(&afc), "--input", s(&bad)]);
-    assert!(err.contains("\\u{1b}[31m") && !err.contains('\u{1b}'), "{err}");
+    assert!(
+        err.contains("\\u{1b}[31m") && !err.contains('\u{1b}'),
+        "{err}"
+    );
     // A megabyte line of commas is read in one pass (it took 32.6 s when every field's column
     // was counted from the line start): an empty row, skipped.
     let commas = d.join("commas.csv");
@@ -500,6 +652,57 @@ fn control_characters_in_ids_are_escaped() {
     .unwrap();
     let err = tress_err(&["check", s(&g)]);
     assert!(err.contains("a\\u{1b}[2Jb\\nc"), "{err}");
-    assert!(!err.contains('\u{1b}') && err.trim_end().lines().count() == 1, "{err}");
+    assert!(
+        !err.contains('\u{1b}') && err.trim_end().lines().count() == 1,
+        "{err}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_reversed_glint_range_is_a_warning_in_check_and_eval() {
+    let d = scratch("glints");
+    let g = d.join("rev.json");
+    std::fs::write(
+        &g,
+        r#"{"format": "tress-material", "version": 1, "name": "rev", "nodes": [
+  {"id": "gl", "type": "glints", "inputs": {"angle_min": 40, "angle_max": 30}},
+  {"id": "out", "type": "hair_material", "inputs": {"glints": {"from": "gl"}}}
+]}"#,
+    )
+    .unwrap();
+    let dirs = d.join("d.csv");
+    std::fs::write(&dirs, "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n0,1,0,0.6,0.8,0\n").unwrap();
+    for args in [
+        vec!["check", s(&g)],
+        vec!["eval", "--graph", s(&g), "--input", s(&dirs)],
+    ] {
+        let out = tress(&args);
+        assert!(out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("rev.json:2:")
+                && err.contains("node 'gl', input 'angle_min'")
+                && err.contains("reversed glint range: angle_min 40 > angle_max 30"),
+            "{args:?}: {err}"
+        );
+        assert!(!String::from_utf8_lossy(&out.stdout).contains("warning"));
+    }
+    let p = d.join("afc.json");
+    std::fs::write(
+        &p,
+        blonde_with(&|v| {
+            v["glints"]["angle_min"] = 50.into();
+            v["glints"]["angle_max"] = 20.into();
+        }),
+    )
+    .unwrap();
+    let out = tress(&["eval", "--afc", s(&p), "--input", s(&dirs)]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("afc.json: glints: warning: reversed glint range"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }

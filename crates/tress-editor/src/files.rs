@@ -100,8 +100,8 @@ impl Recovery {
 
     /// Reads a leftover recovery file, if there is a readable one.
     pub fn read(dir: &Path) -> Option<Recovery> {
-        let text =
-            tress_io::read_text_bounded(&recovery_path(dir), tress_io::limits::EDITOR_BYTES).ok()?;
+        let text = tress_io::read_text_bounded(&recovery_path(dir), tress_io::limits::EDITOR_BYTES)
+            .ok()?;
         serde_json::from_str(&text).ok()
     }
 

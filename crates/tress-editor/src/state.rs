@@ -54,6 +54,9 @@ pub struct EditorState {
     pub structure_revision: u64,
     /// Validation results of the current document, refreshed on every change.
     pub diagnostics: Vec<Diagnostic>,
+    /// Warnings of the current document (`tress_graph::warnings`: a reversed glint range),
+    /// shown beside their input; they stop nothing.
+    pub warnings: Vec<Diagnostic>,
     /// A one-line message for the status bar (last action or refusal).
     pub status: String,
 }
@@ -108,6 +111,7 @@ impl EditorState {
             revision: 0,
             structure_revision: 0,
             diagnostics: Vec::new(),
+            warnings: Vec::new(),
             status: String::new(),
         };
         s.ensure_positions();
@@ -261,6 +265,7 @@ impl EditorState {
     /// Re-runs validation (every error at once) for the error badges on nodes and inputs.
     pub fn refresh_diagnostics(&mut self) {
         self.diagnostics = tress_graph::validate(&self.doc, &self.base_dir()).0;
+        self.warnings = tress_graph::warnings(&self.doc);
     }
 
     /// Diagnostics about one node (all of them, whatever input they name).

@@ -10,6 +10,8 @@ use crate::state::EditorState;
 
 /// The color of error text and error frames.
 pub const ERROR_COLOR: Color32 = Color32::from_rgb(255, 95, 85);
+/// The color of warnings (amber: the graph still works).
+pub const WARNING_COLOR: Color32 = Color32::from_rgb(240, 190, 60);
 
 /// The input's value as the document gives it, else the registry default (None for unset).
 pub fn current_value(state: &EditorState, node: &str, def: &InputDef) -> Option<InputValue> {
@@ -231,6 +233,18 @@ pub fn input_errors(ui: &mut Ui, state: &EditorState, node: &str, input: &str, w
             ui.colored_label(ERROR_COLOR, format!("⚠ {}", d.message));
         } else {
             ui.colored_label(ERROR_COLOR, "⚠").on_hover_text(&d.message);
+        }
+    }
+    let warnings = state
+        .warnings
+        .iter()
+        .filter(|d| d.node.as_deref() == Some(node) && d.input.as_deref() == Some(input));
+    for d in warnings {
+        if wide {
+            ui.colored_label(WARNING_COLOR, format!("⚠ {}", d.message));
+        } else {
+            ui.colored_label(WARNING_COLOR, "⚠")
+                .on_hover_text(&d.message);
         }
     }
 }

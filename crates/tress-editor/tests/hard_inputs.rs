@@ -53,3 +53,31 @@ fn node_positions_near_1e38_are_clamped_and_drawn_without_a_panic() {
     assert_eq!(h.state().state.doc.nodes.len(), 3);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_reversed_glint_range_is_a_warning_on_its_input() {
+    let d = tmpdir("glints");
+    let g = d.join("reversed.json");
+    std::fs::write(
+        &g,
+        r#"{"format": "tress-material", "version": 1, "name": "rev", "nodes": [
+  {"id": "gl", "type": "glints", "inputs": {"angle_min": 40, "angle_max": 30}},
+  {"id": "out", "type": "hair_material", "inputs": {"glints": {"from": "gl"}}}
+]}"#,
+    )
+    .unwrap();
+    let state = EditorState::open(&g).unwrap();
+    assert!(state.diagnostics.is_empty(), "{:?}", state.diagnostics);
+    assert_eq!(state.warnings.len(), 1);
+    let w = &state.warnings[0];
+    assert_eq!(
+        (w.node.as_deref(), w.input.as_deref()),
+        (Some("gl"), Some("angle_min"))
+    );
+    assert!(
+        w.message.contains("angle_min 40 > angle_max 30"),
+        "{}",
+        w.message
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

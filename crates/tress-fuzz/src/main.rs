@@ -54,9 +54,11 @@ fn parse_args() -> Result<Args, String> {
             "--out" => args.out = PathBuf::from(value("--out")?),
             "--tress" => args.tress = Some(PathBuf::from(value("--tress")?)),
             "-h" | "--help" => {
-                return Err("usage: tress-fuzz graph|hair|scene|params|csv [--seconds N] \
+                return Err(
+                    "usage: tress-fuzz graph|hair|scene|params|csv [--seconds N] \
                             [--seed S] [--out DIR] [--tress PATH (csv)]"
-                    .into())
+                        .into(),
+                )
             }
             t if args.target.is_empty() && !t.starts_with('-') => args.target = t.to_string(),
             other => return Err(format!("unknown argument {other}")),
@@ -138,7 +140,11 @@ fn main() {
         };
         if args.target == "csv" && rng.one_in(64) {
             // Long lines: the reader must stay linear.
-            let line = if rng.one_in(2) { ",".repeat(1 << 18) } else { "1,".repeat(1 << 17) };
+            let line = if rng.one_in(2) {
+                ",".repeat(1 << 18)
+            } else {
+                "1,".repeat(1 << 17)
+            };
             data.extend_from_slice(line.as_bytes());
         }
         let _ = std::fs::write(&current, &data);
@@ -189,11 +195,15 @@ fn main() {
             Outcome::Finding(what) => {
                 let key = what.lines().next().unwrap_or("").to_string();
                 if found.insert(key.clone()) {
-                    let file = args
-                        .out
-                        .join(format!("{}-finding-{}.bin", args.target, found.len()));
+                    let file =
+                        args.out
+                            .join(format!("{}-finding-{}.bin", args.target, found.len()));
                     let _ = std::fs::write(&file, &data);
-                    eprintln!("FINDING [{}] {what}\n  saved as {}", args.target, file.display());
+                    eprintln!(
+                        "FINDING [{}] {what}\n  saved as {}",
+                        args.target,
+                        file.display()
+                    );
                 }
             }
         }
@@ -223,7 +233,9 @@ mod tests {
         for target in ["graph", "hair", "scene", "params"] {
             let mut cases = targets::corpus(target);
             assert!(!cases.is_empty(), "{target} has seeds");
-            let dir = targets::root().join("crates/tress-fuzz/regressions").join(target);
+            let dir = targets::root()
+                .join("crates/tress-fuzz/regressions")
+                .join(target);
             if let Ok(entries) = std::fs::read_dir(&dir) {
                 for e in entries.flatten() {
                     cases.push(std::fs::read(e.path()).unwrap());

@@ -41,17 +41,74 @@ impl Rng {
 
 /// Text tokens that are hard for a loader.
 pub const TOKENS: &[&str] = &[
-    "1e38", "-1e38", "3.4028235e38", "1e308", "1e999", "-0", "0", "NaN", "inf", "1e-45",
-    "1e-300", "4294967295", "4294967296", "18446744073709551616", "-1", "65536", "2.5", "null",
-    "[]", "{}", "\"\"", "[[[[[[[[", "\"\\u0000\"", "\"\\u001b[2J\"", "\"from\"", "\"output\"",
-    "1e6", "1000001", "\r\n", "\"", ",", "\u{feff}", "\n\n", ",,,,", "\"a\"\"b\"", "true",
-    "\"../../../../dev/zero\"", "\"/dev/zero\"", "\"graphs\"", "{\"from\": \"out\"}", "1e20",
+    "1e38",
+    "-1e38",
+    "3.4028235e38",
+    "1e308",
+    "1e999",
+    "-0",
+    "0",
+    "NaN",
+    "inf",
+    "1e-45",
+    "1e-300",
+    "4294967295",
+    "4294967296",
+    "18446744073709551616",
+    "-1",
+    "65536",
+    "2.5",
+    "null",
+    "[]",
+    "{}",
+    "\"\"",
+    "[[[[[[[[",
+    "\"\\u0000\"",
+    "\"\\u001b[2J\"",
+    "\"from\"",
+    "\"output\"",
+    "1e6",
+    "1000001",
+    "\r\n",
+    "\"",
+    ",",
+    "\u{feff}",
+    "\n\n",
+    ",,,,",
+    "\"a\"\"b\"",
+    "true",
+    "\"../../../../dev/zero\"",
+    "\"/dev/zero\"",
+    "\"graphs\"",
+    "{\"from\": \"out\"}",
+    "1e20",
 ];
 
 /// Floats that are hard for numeric code.
 pub const FLOATS: &[f64] = &[
-    0.0, -0.0, 1.0, -1.0, 1e-45, 1e-30, 1e-20, 1e6, 1.000001e6, 1e20, 1e30, 1e38, 3.4e38,
-    -1e38, 1e308, 0.5, 2.0, 90.0, 180.0, 360.0, 4294967295.0, 65536.0, 1e-7,
+    0.0,
+    -0.0,
+    1.0,
+    -1.0,
+    1e-45,
+    1e-30,
+    1e-20,
+    1e6,
+    1.000001e6,
+    1e20,
+    1e30,
+    1e38,
+    3.4e38,
+    -1e38,
+    1e308,
+    0.5,
+    2.0,
+    90.0,
+    180.0,
+    360.0,
+    4294967295.0,
+    65536.0,
+    1e-7,
 ];
 
 /// A byte-level mutation of `data` (`other` is another corpus member to splice from).
@@ -120,9 +177,7 @@ pub fn bytes(rng: &mut Rng, data: &mut Vec<u8>, other: &[u8]) {
 /// Replaces one number in the text with a hard one.
 fn numbers(rng: &mut Rng, data: &mut Vec<u8>) {
     let starts: Vec<usize> = (0..data.len())
-        .filter(|&i| {
-            data[i].is_ascii_digit() && (i == 0 || !data[i - 1].is_ascii_alphanumeric())
-        })
+        .filter(|&i| data[i].is_ascii_digit() && (i == 0 || !data[i - 1].is_ascii_alphanumeric()))
         .collect();
     if starts.is_empty() {
         return;
@@ -177,7 +232,11 @@ pub fn json(rng: &mut Rng, text: &[u8]) -> Option<Vec<u8>> {
                 }
                 Value::Object(o) if !o.is_empty() => {
                     let mut o = o.clone();
-                    let k = o.keys().nth(rng.below(o.len())).cloned().unwrap_or_default();
+                    let k = o
+                        .keys()
+                        .nth(rng.below(o.len()))
+                        .cloned()
+                        .unwrap_or_default();
                     o.remove(&k);
                     Value::Object(o)
                 }

@@ -134,7 +134,9 @@ fn shade_finite(m: &Material, what: &str) -> Result<(), String> {
         for (h, n) in [(0.0, 0.0), (0.9, 3.0), (-1.0, 1e5)] {
             let t = shader.eval_hair_count(wo, wi, i as u32, h, n).total();
             if !t.is_finite() {
-                return Err(format!("{what}: non-finite value {t:?} at dirs {i}, h {h}, n {n}"));
+                return Err(format!(
+                    "{what}: non-finite value {t:?} at dirs {i}, h {h}, n {n}"
+                ));
             }
         }
     }
@@ -155,7 +157,12 @@ fn render_finite(scene: &Scene, hair: &StrandSet, m: &CompiledMaterial) -> Resul
     let Ok(a) = tress_render::render(scene, hair, m, &settings, &|_| {}, &cancel) else {
         return Ok(false);
     };
-    for (name, px) in [("beauty", &a.beauty), ("r", &a.r), ("trt", &a.trt), ("glint", &a.glint)] {
+    for (name, px) in [
+        ("beauty", &a.beauty),
+        ("r", &a.r),
+        ("trt", &a.trt),
+        ("glint", &a.glint),
+    ] {
         if let Some(p) = px.iter().find(|p| !p.is_finite()) {
             return Err(format!("render: non-finite {name} pixel {p:?}"));
         }
@@ -198,7 +205,11 @@ fn graph(data: &[u8], case: u64) -> Outcome {
     let Ok(compiled) = tress_graph::compile(&doc, &root().join("graphs")) else {
         return Outcome::Refused;
     };
-    for (strand, t, uv) in [(0, 0.0, Vec2::ZERO), (7, 0.5, Vec2::new(0.3, 0.9)), (u32::MAX, 1.0, Vec2::new(-3.0, 7.5))] {
+    for (strand, t, uv) in [
+        (0, 0.0, Vec2::ZERO),
+        (7, 0.5, Vec2::new(0.3, 0.9)),
+        (u32::MAX, 1.0, Vec2::new(-3.0, 7.5)),
+    ] {
         let m = compiled.material_at(&ShadingContext {
             strand,
             t,
@@ -301,12 +312,19 @@ pub fn csv_case(tress: &Path, dir: &Path, data: &[u8], case: u64) -> Outcome {
     }
     let r = root();
     let (model, params) = match case % 3 {
-        0 => ("--afc", r.join("crates/tress-shading/tests/data/afc/blonde.json")),
+        0 => (
+            "--afc",
+            r.join("crates/tress-shading/tests/data/afc/blonde.json"),
+        ),
         1 => ("--physical", r.join("tests/data/physical_brown.json")),
         _ => ("--graph", r.join("graphs/root_to_tip.json")),
     };
     let mut cmd = std::process::Command::new(tress);
-    cmd.arg("eval").arg(model).arg(&params).arg("--input").arg(&csv);
+    cmd.arg("eval")
+        .arg(model)
+        .arg(&params)
+        .arg("--input")
+        .arg(&csv);
     if case % 2 == 0 {
         cmd.arg("--lobes");
     }

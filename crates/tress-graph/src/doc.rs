@@ -256,7 +256,8 @@ pub fn load_file(path: &Path) -> Result<Document, Diagnostics> {
 /// directories are refused before reading); the error names the file.
 pub fn read_graph_text(path: &Path) -> Result<String, Diagnostics> {
     tress_io::read_text_bounded(path, tress_io::limits::GRAPH_BYTES).map_err(|e| {
-        Diagnostics::from(Diagnostic::global(e.to_string())).with_origin(&path.display().to_string())
+        Diagnostics::from(Diagnostic::global(e.to_string()))
+            .with_origin(&path.display().to_string())
     })
 }
 

@@ -19,6 +19,7 @@ mod doc;
 pub mod registry;
 mod texture;
 mod validate;
+mod warn;
 
 pub use compile::{
     compile, compile_file, CompiledMaterial, MaterialInput, MaterialScratch, ShadingContext,
@@ -32,3 +33,4 @@ pub use doc::{
 pub use registry::{DefaultValue, InputDef, LobeKind, NodeType, OutputDef, PortType, Unit};
 pub use texture::{Texture, Wrap};
 pub use validate::validate;
+pub use warn::warnings;

@@ -33,9 +33,7 @@ fn load(path: &Path) -> Result<Material, String> {
 }
 
 fn write(out: &Path, name: &str, png: Vec<u8>) -> std::io::Result<()> {
-    let tmp = out.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, png)?;
-    std::fs::rename(&tmp, out.join(name))
+    tress_io::write_atomic(&out.join(name), &png)
 }
 
 fn describe(kind: PlotKind) -> &'static str {

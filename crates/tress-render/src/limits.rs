@@ -50,7 +50,10 @@ impl Scene {
                 ));
             }
         }
-        for (at, c) in [("background", self.background), ("head.color", self.head_color)] {
+        for (at, c) in [
+            ("background", self.background),
+            ("head.color", self.head_color),
+        ] {
             if c.max_element() > MAX_COLOR {
                 return Err(format!(
                     "{at} = {:?} is over the limit of {MAX_COLOR:e} per channel",

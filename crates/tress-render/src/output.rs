@@ -4,9 +4,7 @@
 //! into place, the directory synced), so an interrupted render never leaves a half-written
 //! image.
 
-
 use std::path::{Path, PathBuf};
-
 
 use tress_shading::Rgb;
 
