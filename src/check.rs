@@ -22,8 +22,9 @@ pub fn print_graph_warnings(path: &Path) {
     };
     let origin = path.display().to_string();
     if let Ok(doc) = tress_graph::load_str(&text, &origin) {
-        for w in tress_graph::warnings(&doc) {
-            eprintln!("{}", w.with_origin(&origin).locate_in(&text));
+        let warnings = tress_graph::Diagnostics(tress_graph::warnings(&doc));
+        for w in warnings.with_origin(&origin).locate_in(&text).0 {
+            eprintln!("{w}");
         }
     }
 }
