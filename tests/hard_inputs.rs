@@ -658,3 +658,72 @@ fn control_characters_in_ids_are_escaped() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn a_reversed_glint_range_is_a_warning_in_check_and_eval() {
+    let d = scratch("glints");
+    let g = d.join("rev.json");
+    std::fs::write(
+        &g,
+        r#"{"format": "tress-material", "version": 1, "name": "rev", "nodes": [
+  {"id": "gl", "type": "glints", "inputs": {"angle_min": 40, "angle_max": 30}},
+  {"id": "out", "type": "hair_material", "inputs": {"glints": {"from": "gl"}}}
+]}"#,
+    )
+    .unwrap();
+    let dirs = d.join("d.csv");
+    std::fs::write(&dirs, "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z\n0,1,0,0.6,0.8,0\n").unwrap();
+    for args in [
+        vec!["check", s(&g)],
+        vec!["eval", "--graph", s(&g), "--input", s(&dirs)],
+    ] {
+        let out = tress(&args);
+        assert!(out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("rev.json:2:")
+                && err.contains("node 'gl', input 'angle_min'")
+                && err.contains("reversed glint range: angle_min 40 > angle_max 30"),
+            "{args:?}: {err}"
+        );
+        assert!(!String::from_utf8_lossy(&out.stdout).contains("warning"));
+    }
+    let p = d.join("afc.json");
+    std::fs::write(
+        &p,
+        blonde_with(&|v| {
+            v["glints"]["angle_min"] = 50.into();
+            v["glints"]["angle_max"] = 20.into();
+        }),
+    )
+    .unwrap();
+    let out = tress(&["eval", "--afc", s(&p), "--input", s(&dirs)]);
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("afc.json: glints: warning: reversed glint range"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn fuzzer_finding_negative_colors_with_dual_scattering_are_refused() {
+    // scripts/fuzz params found AFC parameter files with negative colors and intensities
+    // (allowed then, unlike a graph's [0, 1e6]) whose dual scattering gave inf and NaN.
+    let d = scratch("negative");
+    let dirs = d.join("d.csv");
+    std::fs::write(
+        &dirs,
+        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,hairs_in_front\n0.1,0.99,0.1,-0.2,0.97,0.1,1e5\n",
+    )
+    .unwrap();
+    for i in 1..=3 {
+        let p = root().join(format!(
+            "crates/tress-fuzz/regressions/params/negative-colors-dual-{i}.json"
+        ));
+        let err = tress_err(&["eval", "--afc", s(&p), "--input", s(&dirs), "--multiple"]);
+        assert!(err.contains("cannot be negative"), "{err}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -19,6 +19,7 @@ mod doc;
 pub mod registry;
 mod texture;
 mod validate;
+mod warn;
 
 pub use compile::view::{LobeSet, PatchField, ProgramMath, ProgramOp, ProgramPatch, ProgramView};
 pub use compile::{
@@ -33,3 +34,4 @@ pub use doc::{
 pub use registry::{DefaultValue, InputDef, LobeKind, NodeType, OutputDef, PortType, Unit};
 pub use texture::{Texture, Wrap};
 pub use validate::validate;
+pub use warn::warnings;
