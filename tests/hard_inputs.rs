@@ -706,24 +706,3 @@ fn a_reversed_glint_range_is_a_warning_in_check_and_eval() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
-
-#[test]
-fn fuzzer_finding_negative_colors_with_dual_scattering_are_refused() {
-    // scripts/fuzz params found AFC parameter files with negative colors and intensities
-    // (allowed then, unlike a graph's [0, 1e6]) whose dual scattering gave inf and NaN.
-    let d = scratch("negative");
-    let dirs = d.join("d.csv");
-    std::fs::write(
-        &dirs,
-        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,hairs_in_front\n0.1,0.99,0.1,-0.2,0.97,0.1,1e5\n",
-    )
-    .unwrap();
-    for i in 1..=3 {
-        let p = root().join(format!(
-            "crates/tress-fuzz/regressions/params/negative-colors-dual-{i}.json"
-        ));
-        let err = tress_err(&["eval", "--afc", s(&p), "--input", s(&dirs), "--multiple"]);
-        assert!(err.contains("cannot be negative"), "{err}");
-    }
-    std::fs::remove_dir_all(&d).unwrap();
-}

@@ -11,9 +11,7 @@
 //! ```
 
 use crate::frame::PairAngles;
-use crate::{
-    check_finite, check_non_negative, check_non_negative_rgb, check_width, hash, ParamError, Rgb,
-};
+use crate::{check_finite, check_finite_rgb, check_width, hash, ParamError, Rgb};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -312,8 +310,8 @@ impl Default for AfcParams {
 
 impl Lobe {
     fn check(&self, name: &str) -> Result<(), ParamError> {
-        check_non_negative_rgb(&format!("{name}.color"), self.color)?;
-        check_non_negative(&format!("{name}.intensity"), self.intensity)?;
+        check_finite_rgb(&format!("{name}.color"), self.color)?;
+        check_finite(&format!("{name}.intensity"), self.intensity)?;
         check_finite(&format!("{name}.shift"), self.shift)?;
         check_width(&format!("{name}.width"), self.width)
     }
@@ -334,9 +332,9 @@ impl AfcParams {
         check_width("tt.azimuthal_width", self.tt.azimuthal_width)?;
         self.trt.check("trt")?;
         if let Some(c) = self.glints.color {
-            check_non_negative_rgb("glints.color", c)?;
+            check_finite_rgb("glints.color", c)?;
         }
-        check_non_negative("glints.intensity", self.glints.intensity)?;
+        check_finite("glints.intensity", self.glints.intensity)?;
         check_width("glints.azimuthal_width", self.glints.azimuthal_width)?;
         check_finite("glints.angle_min", self.glints.angle_min)?;
         check_finite("glints.angle_max", self.glints.angle_max)?;

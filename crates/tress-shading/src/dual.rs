@@ -15,7 +15,7 @@ use crate::afc::{
 use crate::energy::{normalization_scale, AzimuthalIntegrals, LobeShapes, Normalization};
 use crate::frame::PairAngles;
 use crate::physical::{PhysicalFarField, PhysicalHair, PhysicalParams, PhysicalSample};
-use crate::{check_finite, check_non_negative, check_non_negative_rgb, ParamError, Rgb};
+use crate::{check_finite, check_finite_rgb, ParamError, Rgb};
 use glam::{Vec3, Vec3A};
 use serde::{Deserialize, Serialize, Serializer};
 use std::collections::HashMap;
@@ -80,14 +80,14 @@ impl MultipleParams {
     /// Rejects NaN and ±inf (naming the field as written in a parameter file, `multiple.…`);
     /// any other finite value is accepted, including a negative back width (which narrows).
     pub fn validate(&self) -> Result<(), ParamError> {
-        check_non_negative_rgb("multiple.forward_color", self.forward_color)?;
-        check_non_negative("multiple.forward_intensity", self.forward_intensity)?;
-        check_non_negative_rgb("multiple.back_color", self.back_color)?;
-        check_non_negative("multiple.back_intensity", self.back_intensity)?;
+        check_finite_rgb("multiple.forward_color", self.forward_color)?;
+        check_finite("multiple.forward_intensity", self.forward_intensity)?;
+        check_finite_rgb("multiple.back_color", self.back_color)?;
+        check_finite("multiple.back_intensity", self.back_intensity)?;
         check_finite("multiple.back_shift", self.back_shift_deg)?;
         check_finite("multiple.back_width", self.back_width_deg)?;
-        check_non_negative("multiple.d_f", self.d_f)?;
-        check_non_negative("multiple.d_b", self.d_b)?;
+        check_finite("multiple.d_f", self.d_f)?;
+        check_finite("multiple.d_b", self.d_b)?;
         self.lobes.validate().map_err(|e| ParamError {
             field: format!("multiple.lobes.{}", e.field),
             message: e.message,

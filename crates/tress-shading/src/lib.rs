@@ -91,34 +91,6 @@ pub fn check_finite_rgb(field: &str, value: Rgb) -> Result<(), ParamError> {
     Ok(())
 }
 
-/// Checks that a color or intensity is finite, within ±[`MAX_MAGNITUDE`] and not negative
-/// (as a graph's hard range [0, 1e6] has it): a negative color fed to dual scattering gave
-/// infinite and NaN values (found by the fuzzer).
-pub fn check_non_negative_rgb(field: &str, value: Rgb) -> Result<(), ParamError> {
-    check_finite_rgb(field, value)?;
-    for (c, v) in ["r", "g", "b"].iter().zip(value.to_array()) {
-        if v < 0.0 {
-            return Err(ParamError {
-                field: format!("{field}.{c}"),
-                message: format!("cannot be negative, got {}", fmt_short(v)),
-            });
-        }
-    }
-    Ok(())
-}
-
-/// [`check_non_negative_rgb`] for one number.
-pub fn check_non_negative(field: &str, value: f32) -> Result<(), ParamError> {
-    check_finite(field, value)?;
-    if value < 0.0 {
-        return Err(ParamError {
-            field: field.to_string(),
-            message: format!("cannot be negative, got {}", fmt_short(value)),
-        });
-    }
-    Ok(())
-}
-
 /// Checks that a width (a standard deviation, degrees) is finite and not negative.
 pub fn check_width(field: &str, value: f32) -> Result<(), ParamError> {
     check_finite(field, value)?;

@@ -457,14 +457,12 @@ fn no_nan_or_inf_over_random_parameters_and_directions() {
     for set in 0..1000 {
         let mut r = |lo: f32, hi: f32| lo + (hi - lo) * rng.next();
         let mut p = AfcParams::default();
-        // Beyond-physical values included: large colors and intensities (negative ones are
-        // refused by validation, as a graph's hard range [0, 1e6] refuses them: with dual
-        // scattering they gave inf and NaN, found by scripts/fuzz).
-        p.r.color = Vec3::new(r(0.0, 50.0), r(0.0, 5.0), r(0.0, 1.0));
-        p.r.intensity = r(0.0, 100.0);
+        // Beyond-physical values included: large and negative colors and intensities.
+        p.r.color = Vec3::new(r(-1.0, 50.0), r(0.0, 5.0), r(0.0, 1.0));
+        p.r.intensity = r(-1.0, 100.0);
         p.r.shift = r(-90.0, 90.0);
         p.r.width = if set % 10 == 0 { 0.0 } else { r(0.0, 90.0) };
-        p.tt.color = Vec3::new(r(0.0, 20.0), r(0.0, 1.0), r(0.0, 1.0));
+        p.tt.color = Vec3::new(r(0.0, 20.0), r(0.0, 1.0), r(-0.5, 1.0));
         p.tt.intensity = r(0.0, 100.0);
         p.tt.shift = r(-90.0, 90.0);
         p.tt.width = r(0.0, 60.0);
