@@ -221,7 +221,7 @@ fn graph(data: &[u8], case: u64) -> Outcome {
             return finding(e);
         }
     }
-    if case % 16 == 0 {
+    if case.is_multiple_of(16) {
         let (scene, hair, _) = fixture();
         if let Err(e) = render_finite(scene, hair, &compiled) {
             return finding(e);
@@ -237,7 +237,7 @@ fn hair(data: &[u8], case: u64) -> Outcome {
     if strands.validate().is_err() {
         return finding("hairfile::read accepted strands that fail StrandSet::validate".into());
     }
-    if case % 4 == 0 && strands.points.len() <= 20_000 {
+    if case.is_multiple_of(4) && strands.points.len() <= 20_000 {
         let (_, _, material) = fixture();
         let bounds = tress_render::framing_bounds(&strands, None);
         let Some(scene) = Scene::framed(bounds, "key", None) else {
@@ -326,10 +326,10 @@ pub fn csv_case(tress: &Path, dir: &Path, data: &[u8], case: u64) -> Outcome {
         .arg(&params)
         .arg("--input")
         .arg(&csv);
-    if case % 2 == 0 {
+    if case.is_multiple_of(2) {
         cmd.arg("--lobes");
     }
-    if case % 5 == 0 {
+    if case.is_multiple_of(5) {
         cmd.arg("--multiple");
     }
     let Ok(mut child) = cmd

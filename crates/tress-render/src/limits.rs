@@ -43,7 +43,8 @@ impl Scene {
                 }
             }
             let power = (l.color * l.intensity).max_element();
-            if !(power <= MAX_LIGHT_POWER) {
+            // NaN (an overflowing product) is refused too.
+            if power.is_nan() || power > MAX_LIGHT_POWER {
                 return Err(format!(
                     "{at}: color × intensity reaches {power:e}, over the limit of \
                      {MAX_LIGHT_POWER:e}"
