@@ -271,6 +271,12 @@ fn graphs() -> Vec<PathBuf> {
         .filter(|p| p.extension().is_some_and(|e| e == "json"))
         .collect();
     v.sort();
+    // A graph reading the groom's own color cannot be exported (tests/wgsl.rs checks the refusal).
+    v.retain(|p| {
+        !std::fs::read_to_string(p)
+            .unwrap()
+            .contains("\"strand_color\"")
+    });
     v.push(root.join("crates/tress-export/tests/data/varying.json"));
     // TRESS_EXPORT_GPU_ONLY=name,name picks graphs (for a quick look; CI runs them all).
     if let Ok(only) = std::env::var("TRESS_EXPORT_GPU_ONLY") {

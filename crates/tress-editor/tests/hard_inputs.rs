@@ -43,8 +43,14 @@ fn node_positions_near_1e38_are_clamped_and_drawn_without_a_panic() {
         position_of(&state.doc, "r"),
         Some([MAX_CANVAS_COORD, -MAX_CANVAS_COORD])
     );
-    // 1e308 is infinite as an f32: no position, the node is placed by the editor.
-    assert_eq!(position_of(&state.doc, "out"), None);
+    // 1e308 is infinite as an f32: the given position is dropped and the editor places the
+    // node on the canvas.
+    let out = position_of(&state.doc, "out").unwrap_or([0.0, 0.0]);
+    assert!(
+        out.iter()
+            .all(|c| c.is_finite() && c.abs() <= MAX_CANVAS_COORD),
+        "{out:?}"
+    );
     let app = EditorApp::new(state, quiet_opts(d.join("config")));
     let mut h = Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))

@@ -17,6 +17,17 @@ fn graphs() -> Vec<PathBuf> {
 #[test]
 fn every_shipped_graph_exports_valid_wgsl() {
     for g in graphs() {
+        // The groom's own color is no argument of the exported functions: refused, node named.
+        if std::fs::read_to_string(&g)
+            .unwrap()
+            .contains("\"strand_color\"")
+        {
+            let e = export_file(&g, Format::Wgsl, "x.wgsl")
+                .err()
+                .expect("refused");
+            assert!(e.to_string().contains("(strand_color)"), "{e}");
+            continue;
+        }
         let src = export_file(&g, Format::Wgsl, "x.wgsl")
             .map(|o| o.text)
             .unwrap_or_else(|e| panic!("{}: {e}", g.display()));
