@@ -22,9 +22,9 @@ fn every_shipped_graph_exports_valid_wgsl() {
             .unwrap()
             .contains("\"strand_color\"")
         {
-            let e = export_file(&g, Format::Wgsl, "x.wgsl")
-                .err()
-                .expect("refused");
+            let Err(e) = export_file(&g, Format::Wgsl, "x.wgsl") else {
+                panic!("{}: exported despite its strand_color node", g.display());
+            };
             assert!(e.to_string().contains("(strand_color)"), "{e}");
             continue;
         }
