@@ -14,6 +14,12 @@ strands, camera, lights and physical material, and the metrics that compare them
                                   renders each scene with tress, prints the metrics against the reference
                                   and against Mitsuba at 16/64 spp, and the speed at equal error; --record
                                   writes them to NAME/tress.json, the bounds tests/groundtruth.rs holds
+  gt.py lights [NAME...] [--spp 64]
+                                  one light at a time: Mitsuba's full and direct light (max_depth 2) and
+                                  tress's render with its AOVs, into the work folder (not committed); prints
+                                  per light the direct, indirect and total ratios (mean and thirds) and the
+                                  share of the path tracer's light that is indirect. Two lights' errors can
+                                  cancel in the scene's own metrics; this shows each one
   gt.py metrics A.exr B.exr       the metrics of A against the reference B, one JSON line
 
 NAME defaults to every scene. Options: --tress BIN (default target/release/tress), --work DIR (default: a
@@ -270,6 +276,41 @@ def tress_render(a, s, graph='physical.json'):
     t0 = time.perf_counter(); subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return load_exr(out), time.perf_counter() - t0
 
+def load_layers(path):
+    """Every layer of a tress EXR with AOVs: {'RGBA': ..., 'back': ..., ...} (RGB only)."""
+    import OpenEXR
+    with OpenEXR.File(path) as f:
+        return {k: np.asarray(v.pixels, float)[..., :3] for k, v in f.channels().items() if k != 'depth.Z'}
+
+def lights(a, cfg):
+    def thirds(x):
+        h = x.shape[0]; return [float(lum(x[i * h // 3:(i + 1) * h // 3]).mean()) for i in range(3)]
+    def ratio(x, r):
+        return 'mean %.2f  thirds %s' % (lum(x).mean() / lum(r).mean(),
+                                         '/'.join('%.2f' % (p / q) for p, q in zip(thirds(x), thirds(r))))
+    spp = a.spp if a.spp != 512 else 64
+    for s in pick(cfg, a.names):
+        d = os.path.join(DATA, s['name']); w = os.path.join(a.work, s['name']); os.makedirs(w, exist_ok=True)
+        scene = json.load(open(os.path.join(d, 'scene.json')))
+        for i, l in enumerate(s['lights']):
+            one = dict(s, lights=[l])
+            full, _, _ = mitsuba_render(one, a.work, spp, 7, cfg)
+            direct, _, _ = mitsuba_render(one, a.work, spp, 8, dict(cfg, max_depth=2))
+            sc = os.path.join(w, 'light%d.json' % i); json.dump(dict(scene, lights=[scene['lights'][i]]), open(sc, 'w'))
+            out = os.path.join(w, 'tress_light%d.exr' % i)
+            subprocess.run([a.tress, 'render', os.path.join(d, 'physical.json'), '--hair', hair_path(s, a.work),
+                            '--scene', sc, '--size', '256x256', '--aovs', '-o', out], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            t = load_layers(out)
+            # tress's layers: direct lobes, the head (lit through the hair), back and forward scattering.
+            t_ind = t['back'] + t['forward']
+            t_dir = sum(t[k] for k in ('r', 'tt', 'trt', 'glint', 'head') if k in t)
+            print('%s light %d %s: indirect is %.0f%% of the path tracer\'s light' % (
+                s['name'], i, l['direction'], 100 * lum(full - direct).mean() / lum(full).mean()))
+            print('  total     ' + ratio(t['RGBA'], full))
+            print('  direct    ' + ratio(t_dir, direct) + '   (tress counts the head\'s light through hair here)')
+            print('  indirect  ' + ratio(t_ind, full - direct))
+
 def fmt(m):
     return 'block8 %.4f  rmse %.4f  rgb %.2f/%.2f/%.2f  thirds %.2f/%.2f/%.2f' % (
         m['block8_rmse'], m['rmse'], *m['channel_ratio'], *m['thirds_luminance_ratio'])
@@ -310,7 +351,7 @@ def compare(a, cfg):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('cmd', choices=['make', 'ref', 'noise', 'compare', 'metrics'])
+    ap.add_argument('cmd', choices=['make', 'ref', 'noise', 'compare', 'lights', 'metrics'])
     ap.add_argument('names', nargs='*')
     ap.add_argument('--spp', type=int, default=512)
     ap.add_argument('--direct', action='store_true',
@@ -322,7 +363,7 @@ def main():
     a = ap.parse_args(); cfg = load_scenes()
     if a.cmd == 'metrics':
         print(json.dumps(metrics(load_exr(a.names[0]), load_exr(a.names[1])))); return
-    {'make': make, 'ref': ref, 'noise': noise, 'compare': compare}[a.cmd](a, cfg)
+    {'make': make, 'ref': ref, 'noise': noise, 'compare': compare, 'lights': lights}[a.cmd](a, cfg)
 
 if __name__ == '__main__':
     main()
