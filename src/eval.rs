@@ -7,12 +7,9 @@ use crate::numfmt::g9;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use tress_graph::ShadingContext;
-use tress_shading::afc::{AfcSample, PreparedAfc};
-use tress_shading::dual::{
-    AfcMaterial, DualAfc, DualSample, MultipleParams, PhysicalDual, TableCache,
-};
-use tress_shading::material::Material;
-use tress_shading::physical::{PhysicalHair, PhysicalParams};
+use tress_shading::dual::{AfcMaterial, ForwardScatter, MultipleParams, TableCache};
+use tress_shading::material::{Material, Shader};
+use tress_shading::physical::PhysicalParams;
 use tress_shading::Rgb;
 
 /// Which model `tress eval` evaluates.
@@ -49,15 +46,32 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
             params
                 .validate()
                 .map_err(|e| CliError::new(format!("{}: {e}", path.display())))?;
-            physical_rows(&params, &rows, args, &cache, &mut out);
+            // --physical takes no multiple-scattering controls: the defaults with --multiple.
+            let m = eval_material(
+                Material::Physical {
+                    params,
+                    multiple: None,
+                },
+                args.multiple,
+            );
+            // One material for every row: prepared once (the tables come from the cache).
+            let shader = Shader::new(&m, &cache);
+            out.push_str(&physical_header(args));
+            for row in &rows {
+                physical_row(&shader, row, args, &mut out);
+            }
         }
         Model::Afc(path) => {
             let material: AfcMaterial = json_params::load(path)?;
             validate_afc(&material, &path.display().to_string())?;
             crate::check::print_afc_warnings(path, &material);
+            let shader = Shader::new(
+                &eval_material(Material::Afc(material), args.multiple),
+                &cache,
+            );
             out.push_str(&afc_header(args));
             for row in &rows {
-                afc_row(&material, row, args, &cache, &mut out);
+                afc_row(&shader, row, args, &mut out);
             }
         }
         Model::Graph(path) => {
@@ -83,11 +97,12 @@ pub fn run(args: &EvalArgs) -> CliResult<String> {
                 Material::Physical { .. } => physical_header(args),
             });
             for row in &rows {
-                match compiled.material_at(&context(row)) {
-                    Material::Afc(m) => afc_row(&m, row, args, &cache, &mut out),
-                    Material::Physical { params, multiple } => {
-                        physical_row(&params, multiple.as_ref(), row, args, &cache, &mut out)
-                    }
+                // The material may vary per point: prepared per row (cheap: cached tables).
+                let m = eval_material(compiled.material_at(&context(row)), args.multiple);
+                let shader = Shader::new(&m, &cache);
+                match m {
+                    Material::Afc(_) => afc_row(&shader, row, args, &mut out),
+                    Material::Physical { .. } => physical_row(&shader, row, args, &mut out),
                 }
             }
         }
@@ -138,82 +153,59 @@ fn push_rgb(out: &mut String, v: Rgb, first: bool) {
     }
 }
 
-fn afc_row(m: &AfcMaterial, row: &DirRow, args: &EvalArgs, cache: &TableCache, out: &mut String) {
-    let (single, back, forward): (AfcSample, Rgb, Rgb) = if args.multiple {
-        let multiple = m.multiple.unwrap_or_default();
-        let dual = DualAfc::new(&m.single, &multiple, cache);
-        let theta_i = row.wi.x.clamp(-1.0, 1.0).asin();
-        let fs = dual.forward_from_hair_count(theta_i, row.hairs_in_front);
-        let DualSample {
-            single,
-            back,
-            forward,
-        } = dual.eval(row.wo, row.wi, row.strand, &fs);
-        (single, back, forward)
-    } else {
-        let prepared = PreparedAfc::new(&m.single);
-        (
-            prepared.eval(row.wo, row.wi, row.strand),
-            Rgb::ZERO,
-            Rgb::ZERO,
-        )
-    };
-    let total = single.total() + back + forward;
-    push_rgb(out, total, true);
+/// The material `tress eval` shades for `m`: with multiple scattering exactly when
+/// `--multiple` is given (the material's own controls, or the defaults when it has none).
+fn eval_material(m: Material, multiple: bool) -> Material {
+    let with = |mp: Option<MultipleParams>| multiple.then(|| mp.unwrap_or_default());
+    match m {
+        Material::Afc(a) => Material::Afc(AfcMaterial {
+            single: a.single,
+            multiple: with(a.multiple),
+        }),
+        Material::Physical { params, multiple } => Material::Physical {
+            params,
+            multiple: with(multiple),
+        },
+    }
+}
+
+/// The global terms of `tress eval`: exactly `hairs_in_front` hairs before the light (none
+/// without multiple scattering).
+fn row_forward(shader: &Shader, row: &DirRow) -> ForwardScatter {
+    let theta_i = row.wi.x.clamp(-1.0, 1.0).asin();
+    shader.forward_from_hair_count(theta_i, row.hairs_in_front)
+}
+
+/// One AFC row through the one shading entry point, [`Shader`].
+fn afc_row(shader: &Shader, row: &DirRow, args: &EvalArgs, out: &mut String) {
+    let s = shader.eval(row.wo, row.wi, row.strand, row.h, &row_forward(shader, row));
+    push_rgb(out, s.total(), true);
     if args.lobes {
-        for part in [single.r, single.tt, single.trt, single.glint] {
+        for part in [s.r, s.tt, s.trt, s.glint] {
             push_rgb(out, part, false);
         }
         if args.multiple {
-            push_rgb(out, back, false);
-            push_rgb(out, forward, false);
+            push_rgb(out, s.back, false);
+            push_rgb(out, s.forward, false);
         }
     }
     out.push('\n');
 }
 
-fn physical_rows(
-    params: &PhysicalParams,
-    rows: &[DirRow],
-    args: &EvalArgs,
-    cache: &TableCache,
-    out: &mut String,
-) {
-    out.push_str(&physical_header(args));
-    for row in rows {
-        physical_row(params, None, row, args, cache, out);
-    }
-}
-
-/// One physical row; with `--multiple`, dual scattering uses `multiple` (defaults if absent).
-fn physical_row(
-    params: &PhysicalParams,
-    multiple: Option<&MultipleParams>,
-    row: &DirRow,
-    args: &EvalArgs,
-    cache: &TableCache,
-    out: &mut String,
-) {
-    let (lobes, back, forward) = if args.multiple {
-        // The cache keys the h-averaged tables by parameters: built once, not once per row.
-        let dual = PhysicalDual::with_cache(params, &multiple.copied().unwrap_or_default(), cache);
-        let theta_i = row.wi.x.clamp(-1.0, 1.0).asin();
-        let fs = dual.forward_from_hair_count(theta_i, row.hairs_in_front);
-        let s = dual.eval(row.wo, row.wi, row.h, &fs);
-        (s.single.lobes, s.back, s.forward)
-    } else {
-        let hair = PhysicalHair::new(params, row.h);
-        (hair.eval(row.wo, row.wi).lobes, Rgb::ZERO, Rgb::ZERO)
-    };
-    let total = lobes[0] + lobes[1] + lobes[2] + lobes[3] + back + forward;
-    push_rgb(out, total, true);
+/// One physical row at the row's offset h (no average over the fiber), through [`Shader`]
+/// with the four lobes kept apart.
+fn physical_row(shader: &Shader, row: &DirRow, args: &EvalArgs, out: &mut String) {
+    let s = shader
+        .eval_physical_lobes(row.wo, row.wi, row.h, &row_forward(shader, row))
+        .unwrap_or_default();
+    push_rgb(out, s.total(), true);
     if args.lobes {
-        for part in lobes {
+        for part in s.single.lobes {
             push_rgb(out, part, false);
         }
         if args.multiple {
-            push_rgb(out, back, false);
-            push_rgb(out, forward, false);
+            push_rgb(out, s.back, false);
+            push_rgb(out, s.forward, false);
         }
     }
     out.push('\n');

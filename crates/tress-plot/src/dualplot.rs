@@ -7,7 +7,8 @@ use crate::layout::{
 use crate::style::{lobe_key_color, TEXT_DIM};
 use crate::Material;
 use crate::{PlotError, PlotOptions};
-use tress_shading::dual::{DualTerms, MultipleParams, TableCache};
+use tress_shading::dual::{AfcMaterial, DualTerms, TableCache};
+use tress_shading::material::Shader;
 use tress_shading::Rgb;
 
 /// Inclinations sampled (degrees, every 1° over [−89°, 89°]: the poles are degenerate).
@@ -15,33 +16,37 @@ fn thetas() -> Vec<f32> {
     (-89..=89).map(|d| d as f32).collect()
 }
 
-/// The dual terms of a material over [`thetas`].
+/// The dual terms of a material over [`thetas`], from [`Shader::dual_terms`] (the default
+/// multiple-scattering controls when the material has none).
 fn terms_of(
     m: &Material,
     which: &'static str,
 ) -> Result<(Vec<DualTerms>, &'static str), PlotError> {
     let wrap = |error| PlotError::Material { which, error };
-    let cache = TableCache::new();
-    match m {
-        Material::Afc(a) => {
-            a.validate().map_err(wrap)?;
-            let mp = a.multiple.unwrap_or_default();
-            let d = tress_shading::dual::DualAfc::new(&a.single, &mp, &cache);
-            Ok((
-                thetas().iter().map(|t| d.terms(t.to_radians())).collect(),
-                "AFC",
-            ))
-        }
-        Material::Physical { params, multiple } => {
-            params.validate().map_err(wrap)?;
-            let mp: MultipleParams = multiple.unwrap_or_default();
-            let d = tress_shading::dual::PhysicalDual::with_cache(params, &mp, &cache);
-            Ok((
-                thetas().iter().map(|t| d.terms(t.to_radians())).collect(),
-                "physical",
-            ))
-        }
-    }
+    m.validate().map_err(wrap)?;
+    let (with_dual, name) = match *m {
+        Material::Afc(a) => (
+            Material::Afc(AfcMaterial {
+                multiple: Some(a.multiple.unwrap_or_default()),
+                ..a
+            }),
+            "AFC",
+        ),
+        Material::Physical { params, multiple } => (
+            Material::Physical {
+                params,
+                multiple: Some(multiple.unwrap_or_default()),
+            },
+            "physical",
+        ),
+    };
+    let shader = Shader::new(&with_dual, &TableCache::new());
+    let terms = thetas()
+        .iter()
+        .map(|t| shader.dual_terms(t.to_radians()))
+        .collect::<Option<Vec<_>>>()
+        .expect("a material with multiple scattering has dual terms");
+    Ok((terms, name))
 }
 
 const CHANNELS: [Series; 3] = [Series::Red, Series::Green, Series::Blue];

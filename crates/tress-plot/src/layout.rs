@@ -519,11 +519,10 @@ fn azimuthal(
             .copied()
             .filter(|s| src.series().contains(s))
             .collect();
-        let g = src.glint_angle_deg(opts.strand).unwrap_or(0.0).to_radians();
         // RGB samples per lobe, then the luminance curve.
         let samples: Vec<[tress_shading::Rgb; 4]> = phis
             .iter()
-            .map(|p| src.eval(ti, to, p.to_radians(), g))
+            .map(|p| src.eval(ti, to, p.to_radians(), opts.strand))
             .collect();
         let mut with_sum = drawn.clone();
         if opts.show_sum && drawn.len() > 1 {
@@ -810,7 +809,7 @@ fn physical_profiles(src: &Source, ti: f32, half: f32) -> Vec<(f32, [f32; 4])> {
         for j in 0..n_phi {
             let phi =
                 -std::f32::consts::PI + (j as f32 + 0.5) * (std::f32::consts::TAU / n_phi as f32);
-            let e = src.eval(ti, to, phi, 0.0);
+            let e = src.eval(ti, to, phi, 0);
             for (a, v) in acc.iter_mut().zip(e) {
                 *a += luminance(v);
             }
@@ -875,7 +874,6 @@ fn heatmap(main: &Source, cmp: Option<&Source>, opts: &PlotOptions, f: &Frame) -
         };
         let cols = ((rect[2] - rect[0]).round() as usize).clamp(8, max_c);
         let rows = ((rect[3] - rect[1]).round() as usize).clamp(8, max_r);
-        let g = src.glint_angle_deg(opts.strand).unwrap_or(0.0).to_radians();
         let lobes: Vec<usize> = match opts.lobe {
             LobeSel::All => vec![0, 1, 2, 3],
             LobeSel::R => vec![0],
@@ -889,7 +887,7 @@ fn heatmap(main: &Source, cmp: Option<&Source>, opts: &PlotOptions, f: &Frame) -
             let theta_o = 90.0 - (r as f32 + 0.5) * (180.0 / rows as f32);
             for c in 0..cols {
                 let phi = -180.0 + (c as f32 + 0.5) * (360.0 / cols as f32);
-                let s = src.eval(ti, theta_o.to_radians(), phi.to_radians(), g);
+                let s = src.eval(ti, theta_o.to_radians(), phi.to_radians(), opts.strand);
                 let v: f32 = lobes.iter().map(|&i| luminance(s[i])).sum();
                 values.push(v);
             }

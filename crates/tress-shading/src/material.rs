@@ -89,17 +89,23 @@ impl ShadeSample {
         self.r + self.tt + self.trt + self.glint + self.back + self.forward
     }
 
+    /// δ as a factor: NaN reads as 0 (fully hidden), anything else is clamped to [0, 1].
+    #[inline]
+    fn delta_factor(delta: f32) -> f32 {
+        if delta.is_nan() {
+            0.0
+        } else {
+            delta.clamp(0.0, 1.0)
+        }
+    }
+
     /// Every part × δ (unchanged, bit for bit, when δ = 1: no hair in front).
     #[inline]
     fn shadowed(self, delta: f32) -> Self {
         if delta == 1.0 {
             return self;
         }
-        let d = if delta.is_nan() {
-            0.0
-        } else {
-            delta.clamp(0.0, 1.0)
-        };
+        let d = Self::delta_factor(delta);
         ShadeSample {
             r: self.r * d,
             tt: self.tt * d,
@@ -128,6 +134,11 @@ enum Kind {
     Physical(PhysicalParams, Option<Arc<PhysicalFarField>>),
     PhysicalDual(Box<PhysicalDual>),
 }
+
+/// The covered part `(h, h_half)` of [`Shader::eval_covered`] that is the whole width of the
+/// fiber, h ∈ [−1, 1]: what a lobe plot shows, and what the renderer shows of a hair thinner
+/// than about two pixels (the far field of a material prepared by [`Shader::for_many_points`]).
+pub const WHOLE_FIBER: (f32, f32) = (0.0, 1.0);
 
 /// A material prepared for one shading point.
 #[derive(Clone, Debug)]
@@ -259,6 +270,34 @@ impl Shader {
                 Self::from_physical_dual(&d.eval_covered_expected_count(wo, wi, h, h_half, n))
             }
             _ => self.eval_expected_count(wo, wi, strand, h, n),
+        }
+    }
+
+    /// [`Shader::eval`] with the physical model's four lobes kept apart (p = 0, 1, 2 and the
+    /// residual p ≥ 3, which [`ShadeSample::trt`] merges): `tress eval`'s pinned physical
+    /// columns, at the single offset `h` (no average over the fiber). `None` for an AFC
+    /// material. Without multiple scattering the lobes are × δ, as in [`Shader::eval`].
+    pub fn eval_physical_lobes(
+        &self,
+        wo: Vec3,
+        wi: Vec3,
+        h: f32,
+        fs: &ForwardScatter,
+    ) -> Option<PhysicalDualSample> {
+        match &self.kind {
+            Kind::Physical(p, _) => {
+                let mut single = PhysicalHair::new(p, h).eval(wo, wi);
+                let d = ShadeSample::delta_factor(fs.delta);
+                if d != 1.0 {
+                    single.lobes = single.lobes.map(|l| l * d);
+                }
+                Some(PhysicalDualSample {
+                    single,
+                    ..Default::default()
+                })
+            }
+            Kind::PhysicalDual(d) => Some(d.eval(wo, wi, h, fs)),
+            Kind::Afc(_) | Kind::AfcDual(_) => None,
         }
     }
 

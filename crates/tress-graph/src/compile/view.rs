@@ -32,7 +32,7 @@ pub enum ProgramMath {
 
 /// One instruction of the per-point program; registers are indices into
 /// [`ProgramView::registers`], every register an RGB triple (numbers splatted). The semantics
-/// are those of the compiler's `run` (crates/tress-graph/src/compile.rs).
+/// are those of the compiler's `run` (`compile/program.rs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ProgramOp {
     /// `dst` = t, `dst+1` = root u, `dst+2` = root v (splatted).
@@ -465,6 +465,366 @@ impl CompiledMaterial {
                 .collect(),
             registers: self.init.iter().map(|v| Vec3::from(*v)).collect(),
             glint_angle_step_deg: super::GLINT_ANGLE_STEP_DEG,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The view and the program are one instruction set. Adding an [`Op`] without its
+    //! [`ProgramOp`] does not compile (`op` above matches every `Op`); adding a `ProgramOp` (or
+    //! a [`PatchField`]) without its counterpart does not compile these tests (`back` and
+    //! `back_field` match every one); and one instruction of every kind, each operand in a
+    //! register of its own, must come back unchanged, so no operand is dropped or swapped.
+    use super::*;
+    use crate::texture::Wrap;
+    use std::collections::HashSet;
+
+    /// The program instruction a view instruction stands for (`wrap`: the view leaves a
+    /// texture's wrap mode to the document, where the exporters read it).
+    fn back(v: &ProgramOp, wrap: Wrap) -> Op {
+        let r = R;
+        match *v {
+            ProgramOp::Info { dst } => Op::Info { dst },
+            ProgramOp::GroomColor { dst } => Op::GroomColor { dst },
+            ProgramOp::Gradient {
+                dst,
+                root,
+                tip,
+                start,
+                end,
+                smooth,
+            } => Op::Gradient {
+                dst,
+                root: r(root),
+                tip: r(tip),
+                start: r(start),
+                end: r(end),
+                smooth,
+            },
+            ProgramOp::StrandRandom {
+                dst,
+                key,
+                min,
+                max,
+                cmin,
+                cmax,
+            } => Op::StrandRandom {
+                dst,
+                key,
+                min: r(min),
+                max: r(max),
+                cmin: r(cmin),
+                cmax: r(cmax),
+            },
+            ProgramOp::Texture { dst, tex } => Op::Texture { dst, tex, wrap },
+            ProgramOp::Noise {
+                dst,
+                seed,
+                octaves,
+                freq,
+                scalp_freq,
+                min,
+                max,
+            } => Op::Noise {
+                dst,
+                seed,
+                octaves,
+                freq: r(freq),
+                scalp_freq: r(scalp_freq),
+                min: r(min),
+                max: r(max),
+            },
+            ProgramOp::Mix { dst, a, b, f } => Op::Mix {
+                dst,
+                a: r(a),
+                b: r(b),
+                f: r(f),
+            },
+            ProgramOp::Math { dst, op, a, b, c } => Op::Math {
+                dst,
+                op: match op {
+                    ProgramMath::Add => MathOp::Add,
+                    ProgramMath::Subtract => MathOp::Subtract,
+                    ProgramMath::Multiply => MathOp::Multiply,
+                    ProgramMath::Divide => MathOp::Divide,
+                    ProgramMath::Power => MathOp::Power,
+                    ProgramMath::Min => MathOp::Min,
+                    ProgramMath::Max => MathOp::Max,
+                    ProgramMath::Clamp => MathOp::Clamp,
+                },
+                a: r(a),
+                b: r(b),
+                c: r(c),
+            },
+            ProgramOp::Remap {
+                dst,
+                v,
+                from_min,
+                from_max,
+                to_min,
+                to_max,
+                clamp,
+            } => Op::Remap {
+                dst,
+                v: r(v),
+                from_min: r(from_min),
+                from_max: r(from_max),
+                to_min: r(to_min),
+                to_max: r(to_max),
+                clamp,
+            },
+            ProgramOp::Hsv { dst, c, h, s, v } => Op::Hsv {
+                dst,
+                c: r(c),
+                h: r(h),
+                s: r(s),
+                v: r(v),
+            },
+            ProgramOp::GlintNoise {
+                dst,
+                key_angle,
+                key_intensity,
+                amin,
+                amax,
+                intensity,
+                jitter,
+            } => Op::GlintNoise {
+                dst,
+                key_angle,
+                key_intensity,
+                amin: r(amin),
+                amax: r(amax),
+                intensity: r(intensity),
+                jitter: r(jitter),
+            },
+            ProgramOp::SigmaMelanin { dst, eu, pheo } => Op::SigmaMelanin {
+                dst,
+                eu: r(eu),
+                pheo: r(pheo),
+            },
+            ProgramOp::SigmaColor { dst, color, beta_n } => Op::SigmaColor {
+                dst,
+                color: r(color),
+                beta_n: r(beta_n),
+            },
+        }
+    }
+
+    fn back_field(f: PatchField) -> Field {
+        let s = |l: LobeSet| match l {
+            LobeSet::Single => Set::Single,
+            LobeSet::Multiple => Set::Multiple,
+        };
+        use PatchField as P;
+        match f {
+            P::Color(l, k) => Field::Color(s(l), k),
+            P::Intensity(l, k) => Field::Intensity(s(l), k),
+            P::Shift(l, k) => Field::Shift(s(l), k),
+            P::Width(l, k) => Field::Width(s(l), k),
+            P::AzimuthalWidth(l, k) => Field::AzimuthalWidth(s(l), k),
+            P::AngleMin(l) => Field::AngleMin(s(l)),
+            P::AngleMax(l) => Field::AngleMax(s(l)),
+            P::Seed(l) => Field::Seed(s(l)),
+            P::ForwardColor => Field::ForwardColor,
+            P::ForwardIntensity => Field::ForwardIntensity,
+            P::BackColor => Field::BackColor,
+            P::BackIntensity => Field::BackIntensity,
+            P::BackShift => Field::BackShift,
+            P::BackWidth => Field::BackWidth,
+            P::DF => Field::DF,
+            P::DB => Field::DB,
+            P::SigmaA => Field::SigmaA,
+            P::Eta => Field::Eta,
+            P::BetaM => Field::BetaM,
+            P::BetaN => Field::BetaN,
+            P::Alpha => Field::Alpha,
+        }
+    }
+
+    /// One instruction of every kind (both flags of the flagged ones, every math op), each
+    /// operand a register no other operand of it uses.
+    fn every_op() -> Vec<Op> {
+        let mut n = 0u16;
+        let mut r = || {
+            n += 1;
+            R(n)
+        };
+        let mut ops = vec![Op::Info { dst: 100 }, Op::GroomColor { dst: 101 }];
+        for smooth in [false, true] {
+            ops.push(Op::Gradient {
+                dst: 102,
+                root: r(),
+                tip: r(),
+                start: r(),
+                end: r(),
+                smooth,
+            });
+        }
+        ops.push(Op::StrandRandom {
+            dst: 103,
+            key: 0x1234_5678_9abc_def0,
+            min: r(),
+            max: r(),
+            cmin: r(),
+            cmax: r(),
+        });
+        for (tex, wrap) in [(0, Wrap::Repeat), (1, Wrap::Clamp), (2, Wrap::Mirror)] {
+            ops.push(Op::Texture {
+                dst: 104,
+                tex,
+                wrap,
+            });
+        }
+        ops.push(Op::Noise {
+            dst: 105,
+            seed: 7,
+            octaves: 3,
+            freq: r(),
+            scalp_freq: r(),
+            min: r(),
+            max: r(),
+        });
+        ops.push(Op::Mix {
+            dst: 106,
+            a: r(),
+            b: r(),
+            f: r(),
+        });
+        for op in [
+            MathOp::Add,
+            MathOp::Subtract,
+            MathOp::Multiply,
+            MathOp::Divide,
+            MathOp::Power,
+            MathOp::Min,
+            MathOp::Max,
+            MathOp::Clamp,
+        ] {
+            ops.push(Op::Math {
+                dst: 107,
+                op,
+                a: r(),
+                b: r(),
+                c: r(),
+            });
+        }
+        for clamp in [false, true] {
+            ops.push(Op::Remap {
+                dst: 108,
+                v: r(),
+                from_min: r(),
+                from_max: r(),
+                to_min: r(),
+                to_max: r(),
+                clamp,
+            });
+        }
+        ops.push(Op::Hsv {
+            dst: 109,
+            c: r(),
+            h: r(),
+            s: r(),
+            v: r(),
+        });
+        ops.push(Op::GlintNoise {
+            dst: 110,
+            key_angle: 1,
+            key_intensity: 2,
+            amin: r(),
+            amax: r(),
+            intensity: r(),
+            jitter: r(),
+        });
+        ops.push(Op::SigmaMelanin {
+            dst: 111,
+            eu: r(),
+            pheo: r(),
+        });
+        ops.push(Op::SigmaColor {
+            dst: 112,
+            color: r(),
+            beta_n: r(),
+        });
+        ops
+    }
+
+    #[test]
+    fn every_instruction_goes_to_the_view_and_back_unchanged() {
+        let ops = every_op();
+        for o in &ops {
+            let wrap = match o {
+                Op::Texture { wrap, .. } => *wrap,
+                _ => Wrap::Repeat,
+            };
+            assert_eq!(&back(&op(o), wrap), o);
+        }
+        // Every kind of instruction is in the sample, and distinct kinds stay distinct.
+        let kinds =
+            |v: Vec<std::mem::Discriminant<ProgramOp>>| v.into_iter().collect::<HashSet<_>>();
+        let view_kinds = kinds(ops.iter().map(|o| std::mem::discriminant(&op(o))).collect());
+        let dst_kinds: HashSet<u16> = ops
+            .iter()
+            .map(|o| match *o {
+                Op::Info { dst }
+                | Op::GroomColor { dst }
+                | Op::Gradient { dst, .. }
+                | Op::StrandRandom { dst, .. }
+                | Op::Texture { dst, .. }
+                | Op::Noise { dst, .. }
+                | Op::Mix { dst, .. }
+                | Op::Math { dst, .. }
+                | Op::Remap { dst, .. }
+                | Op::Hsv { dst, .. }
+                | Op::GlintNoise { dst, .. }
+                | Op::SigmaMelanin { dst, .. }
+                | Op::SigmaColor { dst, .. } => dst,
+            })
+            .collect();
+        assert_eq!(
+            view_kinds.len(),
+            dst_kinds.len(),
+            "one view kind per program kind"
+        );
+    }
+
+    #[test]
+    fn every_patch_field_goes_to_the_view_and_back_unchanged() {
+        let mut fields = Vec::new();
+        for set in [Set::Single, Set::Multiple] {
+            for k in [LobeKind::R, LobeKind::Tt, LobeKind::Trt, LobeKind::Glints] {
+                fields.extend([
+                    Field::Color(set, k),
+                    Field::Intensity(set, k),
+                    Field::Shift(set, k),
+                    Field::Width(set, k),
+                    Field::AzimuthalWidth(set, k),
+                ]);
+            }
+            fields.extend([Field::AngleMin(set), Field::AngleMax(set), Field::Seed(set)]);
+        }
+        fields.extend([
+            Field::ForwardColor,
+            Field::ForwardIntensity,
+            Field::BackColor,
+            Field::BackIntensity,
+            Field::BackShift,
+            Field::BackWidth,
+            Field::DF,
+            Field::DB,
+            Field::SigmaA,
+            Field::Eta,
+            Field::BetaM,
+            Field::BetaN,
+            Field::Alpha,
+        ]);
+        let mut seen = HashSet::new();
+        for f in fields {
+            assert_eq!(back_field(field(f)), f);
+            assert!(
+                seen.insert(format!("{:?}", field(f))),
+                "{f:?} maps to a field already taken"
+            );
         }
     }
 }
