@@ -1097,6 +1097,13 @@ fn exact_count(n: f32, d_f: f32, forward: impl FnOnce() -> (Vec3A, Vec3A)) -> Fo
         return ForwardScatter::none();
     };
     let (af, beta_f2) = forward();
+    // A hair passes on at most what reaches it: ā_f ≤ 1 (as in `expected_count`). Only
+    // beyond-physical controls exceed it — a negative color or intensity makes a channel's ā_b
+    // negative and its ā_f larger than the energy E ≤ 1 — and ā_f^n then overflowed to inf
+    // (NaN after the products) behind many hairs (found by scripts/fuzz). Non-negative
+    // controls give ā_f ≤ 1 already (ā_f + ā_b = E ≤ 1 after normalization, ā_b ≥ 0), so
+    // for them this changes nothing.
+    let af = af.min(Vec3A::ONE);
     let sigma_f2 = (beta_f2 * n).into();
     if n < 1.0 {
         ForwardScatter {
@@ -1229,7 +1236,8 @@ fn accumulate(thetas: &[f32], d_f: f32, terms: impl Fn(f32) -> Terms) -> Forward
     let mut sigma_f2 = Vec3A::ZERO;
     for &th in thetas {
         let t = terms(th);
-        t_f *= t.a_f.max(Vec3A::ZERO);
+        // ā_f ≤ 1, as in `exact_count` (beyond-physical controls can exceed it).
+        t_f *= t.a_f.max(Vec3A::ZERO).min(Vec3A::ONE);
         sigma_f2 += t.beta_f2.max(Vec3A::ZERO);
     }
     ForwardScatter {
