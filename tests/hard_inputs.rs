@@ -706,3 +706,141 @@ fn a_reversed_glint_range_is_a_warning_in_check_and_eval() {
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// The size a set of files takes on a tmpfs (whole 4 KiB pages).
+fn pages_bytes(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().metadata().unwrap().len().div_ceil(4096) * 4096)
+        .sum()
+}
+
+#[test]
+fn a_full_disk_part_way_through_the_aovs_leaves_no_aov_file() {
+    // A real full disk: a tmpfs with room for about half of the image set, mounted in a user
+    // and mount namespace of the test's own (`unshare`, no root needed), so the writes fail
+    // with ENOSPC from the kernel part-way through the set, through the same code path as any
+    // render. (The failure-injection tests of tress-io check the same on a failing writer.)
+    let d = scratch("fulldisk");
+    let reference = d.join("reference");
+    std::fs::create_dir(&reference).unwrap();
+    let args: Vec<String> = [
+        "render",
+        "graphs/blonde.json",
+        "--hair",
+        "ball",
+        "--strands",
+        "300",
+        "--size",
+        "96x96",
+        "--samples",
+        "1",
+        "--quiet",
+        "--aovs",
+        "-o",
+    ]
+    .map(String::from)
+    .to_vec();
+    let with_out = |dir: &Path| {
+        let mut a = args.clone();
+        a.push(dir.join("shot.png").to_str().unwrap().to_string());
+        a
+    };
+    let reference_args = with_out(&reference);
+    tress_ok(
+        &reference_args
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(names(&reference).len(), tress_render_aov_count());
+    let set_bytes = pages_bytes(&reference);
+    let room_kib = set_bytes / 2 / 1024;
+    // The full disk already holds last run's beauty image (one page), which must survive.
+    let mnt = d.join("disk");
+    std::fs::create_dir(&mnt).unwrap();
+    let script = r#"mount -t tmpfs -o "size=$1k" tress-full "$2" || exit 97
+printf 'last run' > "$2/shot.png"
+shift 2
+"$@" 2>"$TRESS_ERR"
+echo "exit $?"
+ls -A "$TRESS_DISK"
+cat "$TRESS_DISK/shot.png""#;
+    let err_file = d.join("stderr.txt");
+    let tress_args = with_out(&mnt);
+    let out = std::process::Command::new("unshare")
+        .args([
+            "--user",
+            "--map-root-user",
+            "--mount",
+            "sh",
+            "-c",
+            script,
+            "sh",
+        ])
+        .arg(room_kib.to_string())
+        .arg(&mnt)
+        .arg(env!("CARGO_BIN_EXE_tress"))
+        .args(tress_args)
+        .env("TRESS_ERR", &err_file)
+        .env("TRESS_DISK", &mnt)
+        .current_dir(root())
+        .output();
+    let out = match out {
+        Ok(o) if o.status.code() != Some(97) && o.status.success() => o,
+        other => {
+            // No unshare, or user namespaces switched off: the kernel gives no full disk
+            // without root here, and tress-io's failure-injection tests stand alone.
+            eprintln!("skipped: cannot mount a small tmpfs without root here ({other:?})");
+            std::fs::remove_dir_all(&d).unwrap();
+            return;
+        }
+    };
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let err = std::fs::read_to_string(&err_file).unwrap();
+    let mut lines = stdout.lines();
+    assert_eq!(lines.next(), Some("exit 2"), "{stdout}\n{err}");
+    assert!(
+        err.contains("No space left on device") && err.contains("cannot write"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "one message: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    // The disk holds exactly what it held before: last run's beauty image, no AOV, no
+    // temporary file.
+    let rest: Vec<&str> = lines.collect();
+    assert_eq!(rest, ["shot.png", "last run"], "{stdout}\n{err}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn fuzzer_finding_negative_colors_with_dual_scattering_are_finite() {
+    // scripts/fuzz params found AFC parameter files with negative colors and intensities
+    // (accepted: beyond-physical values are pinned) whose dual scattering gave inf and NaN
+    // behind many hairs (ā_f above 1 raised to the hair count).
+    let d = scratch("negative");
+    let dirs = d.join("d.csv");
+    std::fs::write(
+        &dirs,
+        "wo_x,wo_y,wo_z,wi_x,wi_y,wi_z,hairs_in_front\n0.1,0.99,0.1,-0.2,0.97,0.1,1e5\n\
+         0.1,0.99,0.1,-0.2,0.97,0.1,3\n0,1,0,0,-1,0,1e6\n0.6,0,0.8,-0.6,0,-0.8,20\n",
+    )
+    .unwrap();
+    for i in 1..=3 {
+        let p = root().join(format!(
+            "crates/tress-fuzz/regressions/params/negative-colors-dual-{i}.json"
+        ));
+        let out = tress_ok(&[
+            "eval",
+            "--afc",
+            s(&p),
+            "--input",
+            s(&dirs),
+            "--multiple",
+            "--lobes",
+        ]);
+        assert_eq!(out.lines().count(), 5, "{out}");
+        assert!(all_finite(&out), "case {i}: {out}");
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
