@@ -1,6 +1,8 @@
 //! Measures the editor on a large graph (issue 18: a 2000-node chain took 47.6 s to open and
 //! 5.8 s for its worst frame): the time to open a chain of N linked nodes (load, validate and
-//! the first frame) and the worst and mean of the next frames, in a headless egui context.
+//! the first frame), the worst and mean of the next frames standing still, and the worst and
+//! mean while panning along the chain (nodes scrolling into view are drawn in full for the
+//! first time), in a headless egui context.
 //!
 //! `cargo run --release -p tress-editor --example big_graph [N=2000] [FRAMES=30]`
 
@@ -36,13 +38,14 @@ fn main() {
     let path = std::env::temp_dir().join(format!("tress-big-graph-{n}.json"));
     std::fs::write(&path, chain(n)).expect("write the graph");
     let ctx = egui::Context::default();
-    let frame = |app: &mut EditorApp, t: f64| {
+    let frame = |app: &mut EditorApp, t: f64, events: Vec<egui::Event>| {
         let input = egui::RawInput {
             screen_rect: Some(egui::Rect::from_min_size(
                 egui::Pos2::ZERO,
                 egui::vec2(1280.0, 800.0),
             )),
             time: Some(t),
+            events,
             ..Default::default()
         };
         let t0 = Instant::now();
@@ -60,18 +63,37 @@ fn main() {
         ..AppOptions::default()
     };
     let mut app = EditorApp::new(state, opts);
-    let first = frame(&mut app, 0.0);
+    let first = frame(&mut app, 0.0, Vec::new());
     let open_s = t0.elapsed().as_secs_f64();
-    let mut worst: f64 = 0.0;
-    let mut sum = 0.0;
+    let mut still = Vec::new();
     for i in 1..=frames {
-        let ms = frame(&mut app, i as f64 / 60.0);
-        worst = worst.max(ms);
-        sum += ms;
+        still.push(frame(&mut app, i as f64 / 60.0, Vec::new()));
     }
+    // Pan: the pointer over the canvas, then a wheel scroll per frame moving the view along
+    // the chain by 150 points.
+    let over = egui::pos2(640.0, 400.0);
+    let mut panning = Vec::new();
+    for i in 1..=frames {
+        let events = vec![
+            egui::Event::PointerMoved(over),
+            egui::Event::MouseWheel {
+                unit: egui::MouseWheelUnit::Point,
+                delta: egui::vec2(150.0, 0.0),
+                phase: egui::TouchPhase::Move,
+                modifiers: egui::Modifiers::NONE,
+            },
+        ];
+        panning.push(frame(&mut app, (frames + i) as f64 / 60.0, events));
+    }
+    let stats = |v: &[f64]| {
+        let worst = v.iter().copied().fold(0.0, f64::max);
+        (worst, v.iter().sum::<f64>() / v.len().max(1) as f64)
+    };
+    let ((sw, sm), (pw, pm)) = (stats(&still), stats(&panning));
     println!(
-        "{n} nodes: open {open_s:.2} s (first frame {first:.0} ms); next {frames} frames: worst {worst:.1} ms, mean {:.1} ms",
-        sum / frames as f64
+        "{n} nodes: open {open_s:.2} s (first frame {first:.0} ms); next {frames} frames: worst {sw:.1} ms, mean {sm:.1} ms; {frames} frames panning: worst {pw:.1} ms, mean {pm:.1} ms; {} of {} nodes drawn in full",
+        app.canvas.node_sizes.len(),
+        app.canvas.snarl.nodes().count()
     );
     let _ = std::fs::remove_file(&path);
 }

@@ -15,8 +15,10 @@ use crate::plots::{PlotSlot, PlotWorker};
 use crate::preview::{PreviewFrame, PreviewSettings, PreviewWorker};
 use crate::state::EditorState;
 use crate::viewer::DroppedFrom;
+pub use ergonomics::{quick_add_matches, QuickAdd};
 
 mod dialogs;
+mod ergonomics;
 mod export;
 mod file_ops;
 mod grooms;
@@ -180,6 +182,8 @@ pub struct EditorApp {
     pub canvas_rect: egui::Rect,
     /// The fit actions' prompt and running job (`crate::fit`).
     pub fit: crate::fit::FitUi,
+    /// The quick-add popup (Tab / Shift+A), when open.
+    pub quick_add: Option<QuickAdd>,
     preview: Option<PreviewWorker>,
     compare_preview: Option<PreviewWorker>,
     plots: Option<PlotWorker>,
@@ -241,6 +245,7 @@ impl EditorApp {
             canvas_to_screen: egui::emath::TSTransform::IDENTITY,
             canvas_rect: egui::Rect::NOTHING,
             fit: crate::fit::FitUi::default(),
+            quick_add: None,
             preview: None,
             compare_preview: None,
             plots: None,
@@ -342,6 +347,7 @@ impl EditorApp {
             self.state.end_coalescing();
         }
         self.shortcuts(&ctx);
+        self.canvas_keys(&ctx);
 
         egui::Panel::top("menu").show(ui, |ui| self.menu_bar(ui));
         egui::Panel::bottom("status").show(ui, |ui| self.status_bar(ui));
@@ -355,6 +361,7 @@ impl EditorApp {
             .show(ui, |ui| self.right_panel(ui));
         egui::CentralPanel::default().show(ui, |ui| self.canvas_ui(ui));
         self.dialogs(&ctx);
+        self.quick_add_window(&ctx);
         self.fit_window(&ctx);
         self.export_window(&ctx);
 
@@ -401,7 +408,7 @@ impl EditorApp {
     fn screenshot_step(&mut self, ctx: &egui::Context) {
         let settled = self.preview_settled()
             && (self.plots.is_none()
-                || self.plot_tex.contains_key(&PlotSlot::Azimuthal)
+                || self.plot_tex.contains_key(&self.view.plot)
                 || !self.plot_errors.is_empty());
         let rendering = self.rendering;
         let stats = self.frame_stats.clone();

@@ -5,11 +5,11 @@
 //! positions are reconciled from the document after every change; user gestures on the
 //! canvas (wire, move, menus, widgets) become document edits through [`EditorState`].
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 use egui_snarl::{InPinId, NodeId, OutPinId, Snarl};
 use tress_graph::registry;
-use tress_graph::{Document, InputValue};
+use tress_graph::{Document, InputValue, NodeDoc};
 
 use crate::ports;
 use crate::state::{position_of, EditorState};
@@ -39,9 +39,15 @@ pub struct DocLink {
 /// The names of a node's input pins, in pin order: the registry's inputs, then any extra
 /// inputs a (bad) document gives, so nothing in the file is hidden.
 pub fn input_names(doc: &Document, id: &str) -> Vec<String> {
-    let Some(n) = doc.nodes.iter().find(|n| n.id == id) else {
-        return Vec::new();
-    };
+    doc.nodes
+        .iter()
+        .find(|n| n.id == id)
+        .map(input_names_of)
+        .unwrap_or_default()
+}
+
+/// The names of node `n`'s input pins, in pin order (see [`input_names`]).
+pub fn input_names_of(n: &NodeDoc) -> Vec<String> {
     let mut names: Vec<String> = registry::find(&n.kind)
         .map(|t| t.inputs.iter().map(|i| i.name.to_string()).collect())
         .unwrap_or_default();
@@ -94,12 +100,15 @@ pub struct Canvas {
     pub fit_last: Option<(egui::Rect, egui::Rect)>,
     /// Frames fitted since the fit was asked for.
     pub fit_frames: u32,
+    /// The nodes the pending fit frames (`None`: the whole graph), set by
+    /// [`Canvas::fit_nodes`] (the F key).
+    pub fit_only: Option<BTreeSet<NodeId>>,
 }
 
 /// Room left around the graph when the view is fitted to it, graph units.
 const FIT_MARGIN: f32 = 24.0;
 /// A node's size before it has been drawn (graph units): about the widest lobe node.
-const UNDRAWN_NODE: egui::Vec2 = egui::vec2(400.0, 160.0);
+pub const UNDRAWN_NODE: egui::Vec2 = egui::vec2(400.0, 160.0);
 
 impl Canvas {
     /// A canvas showing `doc`, its view to be fitted to the graph.
@@ -115,15 +124,31 @@ impl Canvas {
         self.fit_pending = true;
         self.fit_last = None;
         self.fit_frames = 0;
+        self.fit_only = None;
     }
 
-    /// The bounds of every node in graph coordinates, from its position and its size as last
+    /// Asks for the view to be fitted to these nodes in the next frames (framing the
+    /// selection); an empty set frames the whole graph.
+    pub fn fit_nodes(&mut self, nodes: BTreeSet<NodeId>) {
+        self.fit_view();
+        self.fit_only = (!nodes.is_empty()).then_some(nodes);
+    }
+
+    /// The bounds of every node (of the nodes being framed, see [`Canvas::fit_nodes`]) in graph
+    /// coordinates, from its position and its size as last
     /// drawn (a typical size before it is drawn); and whether every node was measured.
     /// `None` for an empty graph.
     pub fn graph_bounds(&self) -> Option<(egui::Rect, bool)> {
         let mut bounds = egui::Rect::NOTHING;
         let mut measured = true;
         for (id, pos, _) in self.snarl.nodes_pos_ids() {
+            if self
+                .fit_only
+                .as_ref()
+                .is_some_and(|only| !only.contains(&id))
+            {
+                continue;
+            }
             let size = self.node_sizes.get(&id).copied().unwrap_or_else(|| {
                 measured = false;
                 UNDRAWN_NODE
@@ -200,10 +225,16 @@ impl Canvas {
                 }
             }
         }
-        // Wires.
+        // Wires (the input names of each node looked up once, not per link by a scan).
+        let by_doc_id: HashMap<&str, &NodeDoc> =
+            doc.nodes.iter().rev().map(|n| (n.id.as_str(), n)).collect();
         let mut want_wires = BTreeSet::new();
         for l in doc_links(doc) {
-            if let Some(w) = self.wire_for(doc, &l) {
+            let names = by_doc_id
+                .get(l.to.as_str())
+                .map(|n| input_names_of(n))
+                .unwrap_or_default();
+            if let Some(w) = self.wire_for(&names, &l) {
                 want_wires.insert(w);
             }
         }
@@ -218,13 +249,13 @@ impl Canvas {
 
     /// The snarl pins of a document link (None if a node or port is missing: the validator
     /// reports that; the canvas just draws no wire).
-    fn wire_for(&self, doc: &Document, l: &DocLink) -> Option<(OutPinId, InPinId)> {
+    fn wire_for(&self, to_inputs: &[String], l: &DocLink) -> Option<(OutPinId, InPinId)> {
         let from = self.node_id(&l.from)?;
         let to = self.node_id(&l.to)?;
         let from_kind = &self.snarl.get_node(from)?.kind;
         let t = registry::find(from_kind)?;
         let (out_idx, _) = ports::find_output(t, l.output.as_deref())?;
-        let in_idx = input_names(doc, &l.to).iter().position(|n| n == &l.input)?;
+        let in_idx = to_inputs.iter().position(|n| n == &l.input)?;
         Some((
             OutPinId {
                 node: from,

@@ -8,6 +8,8 @@
 
 pub mod app;
 pub mod canvas;
+pub mod clip_json;
+pub mod doc_index;
 pub mod files;
 pub mod fit;
 pub mod plots;

@@ -27,6 +27,21 @@ struct Args {
     /// Lay the nodes out again after opening (an undoable edit).
     #[arg(long)]
     tidy: bool,
+    /// The plot the panel shows first: azimuthal, longitudinal, heatmap or dual.
+    #[arg(long, value_name = "KIND", value_parser = parse_plot)]
+    plot: Option<tress_editor::plots::PlotSlot>,
+}
+
+/// `--plot KIND`: one of the panel's plots.
+fn parse_plot(v: &str) -> Result<tress_editor::plots::PlotSlot, String> {
+    use tress_editor::plots::PlotSlot;
+    match v {
+        "azimuthal" => Ok(PlotSlot::Azimuthal),
+        "longitudinal" => Ok(PlotSlot::Longitudinal),
+        "heatmap" => Ok(PlotSlot::Heatmap),
+        "dual" => Ok(PlotSlot::Dual),
+        _ => Err("expected azimuthal, longitudinal, heatmap or dual".into()),
+    }
 }
 
 /// `--size WxH` (clap names the flag and the value in front of the reason).
@@ -77,6 +92,9 @@ fn main() -> ExitCode {
     let mut app = app;
     if args.tidy {
         app.state.tidy();
+    }
+    if let Some(p) = args.plot {
+        app.view.plot = p;
     }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

@@ -24,6 +24,10 @@ pub enum PlotSlot {
     Azimuthal,
     /// The panel's longitudinal plot.
     Longitudinal,
+    /// The panel's heat map of P over (φ, θ_o) at θ_i (drawn only while shown).
+    Heatmap,
+    /// The panel's dual-scattering terms over θ (drawn only while shown).
+    Dual,
     /// The swatch on the lobe node with this id.
     Swatch(String),
 }
@@ -41,6 +45,9 @@ pub struct PlotRequest {
     pub panel_px: [u32; 2],
     /// A second material drawn dashed on the same axes (the physical A/B partner).
     pub compare: Option<Document>,
+    /// The plot the panel shows: the heat map and the dual plot cost more than the curves,
+    /// so they are drawn only while shown.
+    pub shown: PlotSlot,
 }
 
 /// A finished plot, or why there is none.
@@ -204,14 +211,20 @@ fn plan(req: &PlotRequest) -> Vec<(PlotSlot, String, PlotJob)> {
     let mut jobs = Vec::new();
     let key = material_key(&req.doc);
     let ckey = req.compare.as_ref().map(material_key).unwrap_or_default();
-    for (slot, kind, h) in [
+    let mut panels = vec![
         (PlotSlot::Azimuthal, PlotKind::Azimuthal, req.panel_px[1]),
         (
             PlotSlot::Longitudinal,
             PlotKind::Longitudinal,
             req.panel_px[1] * 3 / 4,
         ),
-    ] {
+    ];
+    match req.shown {
+        PlotSlot::Heatmap => panels.push((PlotSlot::Heatmap, PlotKind::Heatmap, req.panel_px[1])),
+        PlotSlot::Dual => panels.push((PlotSlot::Dual, PlotKind::Dual, req.panel_px[1] * 3 / 4)),
+        _ => {}
+    }
+    for (slot, kind, h) in panels {
         let mut opts = PlotOptions::new(kind, req.panel_px[0], h);
         opts.theta_i_deg = req.theta_i_deg;
         opts.show_sum = kind == PlotKind::Azimuthal;

@@ -1,6 +1,6 @@
 //! Port typing for the canvas: which wire may connect where (and why not), and pin colors.
 
-use std::collections::BTreeSet;
+use std::collections::HashMap;
 
 use tress_graph::registry::{self, InputDef, NodeType, OutputDef, PortType};
 use tress_graph::{Document, InputValue};
@@ -115,43 +115,54 @@ pub fn check_link(
 }
 
 /// If `target` is upstream of `start` (reachable by following links backwards), the path
-/// `target → … → start → target` that the new link would close.
+/// `target → … → start → target` that the new link would close. Iterative, with an id table,
+/// so a long chain costs linear time and no deep stack.
 fn upstream_path(doc: &Document, start: &str, target: &str) -> Option<Vec<String>> {
-    fn walk(
-        doc: &Document,
-        at: &str,
-        target: &str,
-        seen: &mut BTreeSet<String>,
-        path: &mut Vec<String>,
-    ) -> bool {
-        if !seen.insert(at.to_string()) {
-            return false;
+    let by_id: HashMap<&str, &tress_graph::NodeDoc> =
+        doc.nodes.iter().rev().map(|n| (n.id.as_str(), n)).collect();
+    // Depth-first, in the same order as a recursive walk: where each visited node was
+    // reached from, to read the path back.
+    let mut came_from: HashMap<&str, Option<&str>> = HashMap::new();
+    let mut stack: Vec<(&str, Option<&str>)> = vec![(start, None)];
+    let mut found = false;
+    while let Some((at, parent)) = stack.pop() {
+        if came_from.contains_key(at) {
+            continue;
         }
-        path.push(at.to_string());
+        came_from.insert(at, parent);
         if at == target {
-            return true;
+            found = true;
+            break;
         }
-        if let Some(n) = doc.nodes.iter().find(|n| n.id == at) {
-            for v in n.inputs.values() {
-                if let InputValue::Link { from, .. } = v {
-                    if walk(doc, from, target, seen, path) {
-                        return true;
-                    }
+        if let Some(n) = by_id.get(at) {
+            // Reversed so the first input is walked first.
+            let links: Vec<&str> = n
+                .inputs
+                .values()
+                .filter_map(|v| match v {
+                    InputValue::Link { from, .. } => Some(from.as_str()),
+                    _ => None,
+                })
+                .collect();
+            for from in links.into_iter().rev() {
+                if !came_from.contains_key(from) {
+                    stack.push((from, Some(at)));
                 }
             }
         }
-        path.pop();
-        false
     }
-    let mut path = Vec::new();
-    if walk(doc, start, target, &mut BTreeSet::new(), &mut path) {
-        // path runs start ← … ← target; show it in the direction data flows.
-        path.reverse();
-        path.push(target.to_string());
-        Some(path)
-    } else {
-        None
+    if !found {
+        return None;
     }
+    // From target back to start along `came_from`: that is the direction data flows.
+    let mut path = vec![target.to_string()];
+    let mut at = target;
+    while let Some(Some(p)) = came_from.get(at) {
+        path.push(p.to_string());
+        at = p;
+    }
+    path.push(target.to_string());
+    Some(path)
 }
 
 /// The pin and wire color of a port type (linear-looking, readable on the dark canvas).

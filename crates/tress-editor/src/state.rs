@@ -1,7 +1,7 @@
 //! The editor's state as plain data: the document (the source of truth), undo/redo, selection,
 //! clipboard and the cached diagnostics. No UI and no threads here, so tests can poke it.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
@@ -59,6 +59,9 @@ pub struct EditorState {
     pub warnings: Vec<Diagnostic>,
     /// A one-line message for the status bar (last action or refusal).
     pub status: String,
+    /// Node-by-id and resolved-type tables of the current document, rebuilt with the
+    /// diagnostics (the canvas asks them for every pin of every frame).
+    index: crate::doc_index::DocIndex,
 }
 
 impl Default for EditorState {
@@ -113,6 +116,7 @@ impl EditorState {
             diagnostics: Vec::new(),
             warnings: Vec::new(),
             status: String::new(),
+            index: Default::default(),
         };
         s.ensure_positions();
         // Auto-placed positions are not a user edit: the file is still "saved".
@@ -264,6 +268,7 @@ impl EditorState {
 
     /// Re-runs validation (every error at once) for the error badges on nodes and inputs.
     pub fn refresh_diagnostics(&mut self) {
+        self.index = crate::doc_index::DocIndex::build(&self.doc);
         self.diagnostics = tress_graph::validate(&self.doc, &self.base_dir()).0;
         self.warnings = tress_graph::warnings(&self.doc);
     }
@@ -290,7 +295,20 @@ impl EditorState {
 
     /// The node with this id.
     pub fn node(&self, id: &str) -> Option<&NodeDoc> {
-        self.doc.nodes.iter().find(|n| n.id == id)
+        self.index.node(&self.doc, id)
+    }
+
+    /// The concrete type of a node's output (a `Value` output resolved to float or color),
+    /// as [`ports::resolved_output_type`] gives it but from the cached tables.
+    pub fn output_type(&self, node: &str, output: Option<&str>) -> Option<registry::PortType> {
+        self.index.output_type(&self.doc, node, output)
+    }
+
+    /// The names of a node's input pins, in pin order ([`crate::canvas::input_names`]).
+    pub fn input_names(&self, id: &str) -> Vec<String> {
+        self.node(id)
+            .map(crate::canvas::input_names_of)
+            .unwrap_or_default()
     }
 
     /// The registry entry of the node with this id.
@@ -566,30 +584,57 @@ impl EditorState {
     }
 }
 
-/// Depth of each node counted from the outputs: 0 for nodes nothing reads, +1 per link hop.
-/// Cycles (invalid, but a file may have them) are cut off at the node count.
+/// Depth of each node counted from the outputs: 0 for nodes nothing reads, +1 per link hop
+/// (the longest path to a node nothing reads). Linear in nodes and links: nodes are taken
+/// once all their readers are placed. Nodes on a cycle (invalid, but a file may have them)
+/// keep the depth their placed readers give them.
 fn link_depths(doc: &Document) -> BTreeMap<String, usize> {
-    let mut depth: BTreeMap<String, usize> = doc.nodes.iter().map(|n| (n.id.clone(), 0)).collect();
-    for _ in 0..doc.nodes.len() {
-        let mut changed = false;
-        for n in &doc.nodes {
-            let d = depth.get(&n.id).copied().unwrap_or(0);
-            for v in n.inputs.values() {
-                if let InputValue::Link { from, .. } = v {
-                    if let Some(fd) = depth.get_mut(from) {
-                        if *fd < d + 1 && d + 1 < doc.nodes.len() {
-                            *fd = d + 1;
-                            changed = true;
-                        }
-                    }
-                }
-            }
-        }
-        if !changed {
-            break;
+    let mut at: HashMap<&str, usize> = HashMap::with_capacity(doc.nodes.len());
+    for (i, n) in doc.nodes.iter().enumerate() {
+        at.entry(n.id.as_str()).or_insert(i);
+    }
+    // sources[i]: the nodes node i reads (one entry per link); readers[j]: how many links
+    // read node j.
+    let sources: Vec<Vec<usize>> = doc
+        .nodes
+        .iter()
+        .map(|n| {
+            n.inputs
+                .values()
+                .filter_map(|v| match v {
+                    InputValue::Link { from, .. } => at.get(from.as_str()).copied(),
+                    _ => None,
+                })
+                .collect()
+        })
+        .collect();
+    let mut readers = vec![0usize; doc.nodes.len()];
+    for s in &sources {
+        for &j in s {
+            readers[j] += 1;
         }
     }
-    depth
+    let mut depth = vec![0usize; doc.nodes.len()];
+    let mut ready: Vec<usize> = (0..doc.nodes.len()).filter(|&i| readers[i] == 0).collect();
+    while let Some(i) = ready.pop() {
+        for &j in &sources[i] {
+            depth[j] = depth[j].max(depth[i] + 1);
+            readers[j] -= 1;
+            if readers[j] == 0 {
+                ready.push(j);
+            }
+        }
+    }
+    doc.nodes
+        .iter()
+        .enumerate()
+        .map(|(i, n)| {
+            (
+                n.id.clone(),
+                depth[at.get(n.id.as_str()).copied().unwrap_or(i)],
+            )
+        })
+        .collect()
 }
 
 fn join_ids(ids: &BTreeSet<String>) -> String {

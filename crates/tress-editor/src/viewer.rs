@@ -1,14 +1,14 @@
 //! The egui-snarl viewer: how a document node looks on the canvas (header, pins with inline
 //! widgets, error badges, lobe swatch) and what canvas gestures do to the document.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashSet};
 
 use egui::{Color32, RichText, Ui};
 use egui_snarl::ui::{AnyPins, PinInfo, SnarlPin, SnarlViewer};
 use egui_snarl::{InPin, NodeId, OutPin, Snarl};
 use tress_graph::registry::{self, PortType};
 
-use crate::canvas::{input_names, CanvasNode};
+use crate::canvas::CanvasNode;
 use crate::ports;
 use crate::state::EditorState;
 use crate::widgets::{self, ERROR_COLOR};
@@ -51,6 +51,58 @@ pub struct Viewer<'a> {
     pub node_sizes: &'a mut BTreeMap<NodeId, egui::Vec2>,
     /// The view to set before drawing (a fit to the graph), graph to screen.
     pub set_view: Option<egui::emath::TSTransform>,
+    /// The document ids of the nodes drawn in full this frame (`None`: all of them): those on
+    /// or near the screen and the ends of wires that cross it. The others are drawn as a bare
+    /// title with no pins, so a frame costs what is on screen, not the whole graph (egui-snarl
+    /// draws every node and looks each pin's wires up by a scan of all wires). Set in
+    /// `draw_background`, which egui-snarl calls with the view before it draws any node.
+    pub live: Option<HashSet<String>>,
+}
+
+/// How far beyond the screen (graph units) nodes are still drawn in full, so a node has its
+/// real size before it scrolls into view.
+const LIVE_MARGIN: f32 = 300.0;
+
+impl Viewer<'_> {
+    /// Whether the node with document id `id` is drawn in full this frame.
+    fn is_live(&self, id: &str) -> bool {
+        self.live.as_ref().is_none_or(|l| l.contains(id))
+    }
+
+    /// The nodes to draw in full for the graph `viewport`: every node whose rect (as last
+    /// drawn, or a typical size) meets it widened by [`LIVE_MARGIN`], and both ends of every
+    /// wire whose bounding box meets it.
+    fn live_nodes(&self, viewport: egui::Rect, snarl: &Snarl<CanvasNode>) -> HashSet<String> {
+        let view = viewport.expand(LIVE_MARGIN);
+        let rect = |n: NodeId| {
+            let info = snarl.get_node_info(n)?;
+            let size = self
+                .node_sizes
+                .get(&n)
+                .copied()
+                .unwrap_or(crate::canvas::UNDRAWN_NODE);
+            Some(egui::Rect::from_min_size(info.pos, size))
+        };
+        let mut live: HashSet<NodeId> = snarl
+            .nodes_pos_ids()
+            .filter(|(n, _, _)| rect(*n).is_some_and(|r| r.intersects(view)))
+            .map(|(n, _, _)| n)
+            .collect();
+        for (o, i) in snarl.wires() {
+            if live.contains(&o.node) && live.contains(&i.node) {
+                continue;
+            }
+            if let (Some(a), Some(b)) = (rect(o.node), rect(i.node)) {
+                if a.union(b).intersects(view) {
+                    live.insert(o.node);
+                    live.insert(i.node);
+                }
+            }
+        }
+        live.into_iter()
+            .filter_map(|n| snarl.get_node(n).map(|c| c.id.clone()))
+            .collect()
+    }
 }
 
 fn node_def(
@@ -112,6 +164,10 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         snarl: &mut Snarl<CanvasNode>,
     ) {
         let (c, t) = node_def(snarl, node);
+        if !self.is_live(&c.id) {
+            ui.label(RichText::new(pretty_kind(&c.kind)).strong());
+            return;
+        }
         let errors: Vec<String> = self
             .state
             .node_diagnostics(&c.id)
@@ -157,11 +213,32 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
     }
 
     fn inputs(&mut self, node: &CanvasNode) -> usize {
-        input_names(&self.state.doc, &node.id).len()
+        if !self.is_live(&node.id) {
+            return 0;
+        }
+        self.state.input_names(&node.id).len()
     }
 
     fn outputs(&mut self, node: &CanvasNode) -> usize {
+        if !self.is_live(&node.id) {
+            return 0;
+        }
         registry::find(&node.kind).map_or(0, |t| t.outputs.len())
+    }
+
+    fn draw_background(
+        &mut self,
+        background: Option<&egui_snarl::ui::BackgroundPattern>,
+        viewport: &egui::Rect,
+        snarl_style: &egui_snarl::ui::SnarlStyle,
+        style: &egui::Style,
+        painter: &egui::Painter,
+        snarl: &Snarl<CanvasNode>,
+    ) {
+        self.live = Some(self.live_nodes(*viewport, snarl));
+        if let Some(background) = background {
+            background.draw(viewport, snarl_style, style, painter);
+        }
     }
 
     fn show_input(
@@ -172,7 +249,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
     ) -> impl SnarlPin + 'static {
         let (c, t) = node_def(snarl, pin.id.node);
         let id = c.id.clone();
-        let names = input_names(&self.state.doc, &id);
+        let names = self.state.input_names(&id);
         let name = names.get(pin.id.input).cloned().unwrap_or_default();
         let def = t.and_then(|t| t.input(&name));
         let has_errors = self.state.input_diagnostics(&id, &name).next().is_some();
@@ -216,7 +293,9 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
     ) -> impl SnarlPin + 'static {
         let (c, t) = node_def(snarl, pin.id.node);
         let out = t.and_then(|t| t.outputs.get(pin.id.output));
-        let ty = ports::resolved_output_type(&self.state.doc, &c.id, out.map(|o| o.name))
+        let ty = self
+            .state
+            .output_type(&c.id, out.map(|o| o.name))
             .or(out.map(|o| o.ty));
         if let Some(o) = out {
             ui.label(o.name).on_hover_text(o.doc);
@@ -240,13 +319,16 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
         node: NodeId,
         rect: egui::Rect,
         _ui: &mut Ui,
-        _snarl: &mut Snarl<CanvasNode>,
+        snarl: &mut Snarl<CanvasNode>,
     ) {
-        self.node_sizes.insert(node, rect.size());
+        // Only a node drawn in full has its real size.
+        if snarl.get_node(node).is_some_and(|c| self.is_live(&c.id)) {
+            self.node_sizes.insert(node, rect.size());
+        }
     }
 
     fn has_body(&mut self, node: &CanvasNode) -> bool {
-        self.swatches.contains_key(&node.id)
+        self.is_live(&node.id) && self.swatches.contains_key(&node.id)
     }
 
     fn show_body(
@@ -272,7 +354,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
             .get(from.id.output)
             .filter(|_| outs.len() > 1)
             .map(|s| s.to_string());
-        let names = input_names(&self.state.doc, &t.id);
+        let names = self.state.input_names(&t.id);
         let Some(input) = names.get(to.id.input) else {
             return;
         };
@@ -282,7 +364,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
 
     fn disconnect(&mut self, _from: &OutPin, to: &InPin, snarl: &mut Snarl<CanvasNode>) {
         let t = snarl[to.id.node].clone();
-        if let Some(input) = input_names(&self.state.doc, &t.id).get(to.id.input) {
+        if let Some(input) = self.state.input_names(&t.id).get(to.id.input) {
             self.state.disconnect(&t.id, input);
         }
     }
@@ -304,7 +386,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
     fn drop_outputs(&mut self, pin: &OutPin, snarl: &mut Snarl<CanvasNode>) {
         for r in &pin.remotes {
             let t = snarl[r.node].clone();
-            if let Some(input) = input_names(&self.state.doc, &t.id).get(r.input) {
+            if let Some(input) = self.state.input_names(&t.id).get(r.input) {
                 self.state.disconnect(&t.id, input);
             }
         }
@@ -366,7 +448,8 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
             }),
             AnyPins::In(pins) => pins.first().and_then(|p| {
                 let c = &snarl[p.node];
-                input_names(&self.state.doc, &c.id)
+                self.state
+                    .input_names(&c.id)
                     .get(p.input)
                     .map(|i| DroppedFrom::Input(c.id.clone(), i.clone()))
             }),
@@ -435,7 +518,7 @@ impl SnarlViewer<CanvasNode> for Viewer<'_> {
 pub fn dropped_wire_fits(state: &EditorState, from: &DroppedFrom, t: &registry::NodeType) -> bool {
     match from {
         DroppedFrom::Output(id, out) => {
-            let Some(ty) = ports::resolved_output_type(&state.doc, id, out.as_deref()) else {
+            let Some(ty) = state.output_type(id, out.as_deref()) else {
                 return false;
             };
             t.inputs

@@ -39,23 +39,27 @@ impl EditorApp {
             let sel = self.state.selection.clone();
             self.state.duplicate(&sel);
         }
-        let (copy, paste, delete) = ctx.input(|i| {
-            let copy = i
-                .events
-                .iter()
-                .any(|e| matches!(e, egui::Event::Copy | egui::Event::Cut))
+        let (copy, cut, paste, pasted, cursor, mut delete) = ctx.input(|i| {
+            let cut = i.events.iter().any(|e| matches!(e, egui::Event::Cut))
+                || i.key_pressed(Key::X) && i.modifiers.command;
+            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy))
                 || i.key_pressed(Key::C) && i.modifiers.command;
-            let paste = i.events.iter().any(|e| matches!(e, egui::Event::Paste(_)))
-                || i.key_pressed(Key::V) && i.modifiers.command;
+            // The system clipboard's text comes as a Paste event (a bare key press, as tests
+            // send, pastes the editor's own clipboard).
+            let pasted = i.events.iter().find_map(|e| match e {
+                egui::Event::Paste(t) => Some(t.clone()),
+                _ => None,
+            });
+            let paste = pasted.is_some() || i.key_pressed(Key::V) && i.modifiers.command;
             let delete = i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace);
-            (copy, paste, delete)
+            (copy, cut, paste, pasted, i.pointer.latest_pos(), delete)
         });
-        if copy {
-            let sel = self.state.selection.clone();
-            self.state.copy(&sel);
+        if copy || cut {
+            self.copy_selection(ctx);
+            delete |= cut;
         }
         if paste {
-            self.state.paste([40.0, 40.0]);
+            self.paste_nodes(pasted.as_deref(), cursor);
         }
         if delete {
             let sel = self.state.selection.clone();
@@ -141,8 +145,12 @@ impl EditorApp {
                 ui.separator();
                 let sel = self.state.selection.clone();
                 let has_sel = !sel.is_empty();
-                if ui.add_enabled(has_sel, egui::Button::new("Copy")).clicked() {
-                    self.state.copy(&sel);
+                if ui
+                    .add_enabled(has_sel, egui::Button::new("Copy"))
+                    .on_hover_text("also to the system clipboard, as graph JSON")
+                    .clicked()
+                {
+                    self.copy_selection(ui.ctx());
                     ui.close();
                 }
                 let can_paste = !self.state.clipboard.nodes.is_empty();
@@ -175,6 +183,14 @@ impl EditorApp {
                 }
                 if ui.button("Fit graph to view").clicked() {
                     self.canvas.fit_view();
+                    ui.close();
+                }
+                if ui.button("Frame selection    F").clicked() {
+                    self.frame_selection();
+                    ui.close();
+                }
+                if ui.button("Add node…    Tab").clicked() {
+                    self.open_quick_add(None);
                     ui.close();
                 }
             });

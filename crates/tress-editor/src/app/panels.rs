@@ -340,6 +340,10 @@ impl EditorApp {
             ui.heading("Lobes");
             ui.selectable_value(&mut self.view.plot, PlotSlot::Azimuthal, "azimuthal");
             ui.selectable_value(&mut self.view.plot, PlotSlot::Longitudinal, "longitudinal");
+            ui.selectable_value(&mut self.view.plot, PlotSlot::Heatmap, "heat map")
+                .on_hover_text("P over (φ, θo) at θi");
+            ui.selectable_value(&mut self.view.plot, PlotSlot::Dual, "dual")
+                .on_hover_text("dual-scattering terms over θ");
         });
         ui.add(
             egui::Slider::new(&mut self.view.theta_i_deg, -80.0..=80.0)
@@ -395,6 +399,7 @@ impl EditorApp {
             actions: Vec::new(),
             node_sizes: &mut self.canvas.node_sizes,
             set_view,
+            live: None,
         };
         widget.show(&mut self.canvas.snarl, &mut viewer, ui);
         let actions = std::mem::take(&mut viewer.actions);
@@ -414,7 +419,12 @@ impl EditorApp {
         let dragging = ui.input(|i| i.pointer.any_down());
         self.canvas.push_positions(&mut self.state, dragging);
         for a in actions {
+            let copied = matches!(a, CanvasAction::Copy(_));
             self.apply_action(a);
+            if copied {
+                ui.ctx()
+                    .copy_text(crate::clip_json::to_json(&self.state.clipboard));
+            }
         }
         self.canvas.sync(&self.state);
     }

@@ -60,8 +60,14 @@ impl EditorApp {
             }
         }
         if let Some(w) = &self.plots {
+            // The heat map and dual plot are drawn only while shown.
+            let shown = match self.view.plot {
+                PlotSlot::Heatmap => PlotSlot::Heatmap,
+                PlotSlot::Dual => PlotSlot::Dual,
+                _ => PlotSlot::Azimuthal,
+            };
             let pkey = format!(
-                "{}|{}|{:?}",
+                "{}|{}|{:?}|{shown:?}",
                 material_key(&self.state.doc),
                 self.view.theta_i_deg,
                 physical_doc.as_ref().map(|d| &d.1)
@@ -73,6 +79,7 @@ impl EditorApp {
                     theta_i_deg: self.view.theta_i_deg,
                     panel_px: [480, 360],
                     compare: physical_doc.map(|d| d.0),
+                    shown,
                 });
                 self.plot_key = Some(pkey);
             }
