@@ -39,18 +39,22 @@ impl EditorApp {
             let sel = self.state.selection.clone();
             self.state.duplicate(&sel);
         }
+        // Key presses as tests send them (eframe turns the keys into Copy/Cut/Paste events).
+        let (key_copy, key_cut, key_paste) = (
+            consume(cmd(Key::C)),
+            consume(cmd(Key::X)),
+            consume(cmd(Key::V)),
+        );
         let (copy, cut, paste, pasted, cursor, mut delete) = ctx.input(|i| {
-            let cut = i.events.iter().any(|e| matches!(e, egui::Event::Cut))
-                || i.key_pressed(Key::X) && i.modifiers.command;
-            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy))
-                || i.key_pressed(Key::C) && i.modifiers.command;
+            let cut = i.events.iter().any(|e| matches!(e, egui::Event::Cut)) || key_cut;
+            let copy = i.events.iter().any(|e| matches!(e, egui::Event::Copy)) || key_copy;
             // The system clipboard's text comes as a Paste event (a bare key press, as tests
             // send, pastes the editor's own clipboard).
             let pasted = i.events.iter().find_map(|e| match e {
                 egui::Event::Paste(t) => Some(t.clone()),
                 _ => None,
             });
-            let paste = pasted.is_some() || i.key_pressed(Key::V) && i.modifiers.command;
+            let paste = pasted.is_some() || key_paste;
             let delete = i.key_pressed(Key::Delete) || i.key_pressed(Key::Backspace);
             (copy, cut, paste, pasted, i.pointer.latest_pos(), delete)
         });
