@@ -14,6 +14,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use tress_editor::preview::{PreviewResult, PreviewSettings, PreviewWorker};
+use tress_editor::preview_scene::EnvSource;
 use tress_editor::{AppOptions, EditorApp, EditorState};
 use tress_graph::InputValue;
 
@@ -107,6 +108,11 @@ fn main() {
     w.request(&doc, base.clone(), &settings);
     wait_final(&mut w, Duration::from_secs(60));
 
+    // 1c. The same under an environment light (the assets' studio and sky, 8 directional
+    // lights each with its shadow map): a light change (the other environment), an orbit,
+    // and a material edit.
+    environment_changes(&mut w, &doc, &base, &settings, &lobe);
+
     // 2. An edit while the previous preview is still refining: the stale render must stop
     // promptly, so the new coarse image is not late.
     let mut during = Vec::new();
@@ -195,6 +201,90 @@ fn main() {
         times.len(),
         rendering_frames
     );
+}
+
+/// Light changes, orbits and edits with an environment scene from `assets/`: the scene files
+/// `assets/scenes/{studio,sky}.json` swapped (a light change that reads another file), the
+/// picker's environment turned, the camera orbited, a material edit. Each twice, side by
+/// side: first as the preview was before (every request reads and samples the files again;
+/// coarse levels wait for full-resolution maps of every light), then as it is now.
+fn environment_changes(
+    w: &mut PreviewWorker,
+    doc: &tress_graph::Document,
+    base: &std::path::Path,
+    settings: &PreviewSettings,
+    lobe: &str,
+) {
+    let scenes = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
+    let env = |k: usize| {
+        let mut t = settings.clone();
+        let name = if k.is_multiple_of(2) {
+            "sky.json"
+        } else {
+            "studio.json"
+        };
+        t.scene_file = Some(scenes.join(name));
+        t
+    };
+    let picked = |rot: f32| {
+        let mut t = settings.clone();
+        t.environment = Some(EnvSource::Asset("studio".into()));
+        t.env_rotation_deg = rot;
+        t
+    };
+    for reuse in [false, true] {
+        w.fast_light_changes = reuse;
+        let mode = if reuse { "now" } else { "before" };
+        w.request(doc, base.to_path_buf(), &env(1));
+        wait_final(w, Duration::from_secs(120));
+        let run =
+            |w: &mut PreviewWorker,
+             what: &str,
+             change: &dyn Fn(usize) -> (tress_graph::Document, PreviewSettings)| {
+                let (mut first, mut full, mut last) = (Vec::new(), Vec::new(), Vec::new());
+                for k in 0..6 {
+                    let (d, s) = change(k);
+                    w.request(&d, base.to_path_buf(), &s);
+                    let (f, s, l) = wait_final(w, Duration::from_secs(60));
+                    first.push(f);
+                    full.push(s);
+                    last.push(l);
+                }
+                report(
+                    &format!("[{mode}] {what}"),
+                    "changes",
+                    settings.size,
+                    first,
+                    full,
+                    last,
+                );
+            };
+        run(w, "environment scene file swapped (light change)", &|k| {
+            (doc.clone(), env(k))
+        });
+        run(w, "picked environment turned 20° (light change)", &|k| {
+            (doc.clone(), picked(20.0 * (k + 1) as f32))
+        });
+        run(w, "environment: orbit", &|k| {
+            let mut t = env(1);
+            t.orbit_deg = settings.orbit_deg + 10.0 * (k + 1) as f32;
+            (doc.clone(), t)
+        });
+        let orbit_fixed = env(1);
+        w.request(doc, base.to_path_buf(), &orbit_fixed);
+        wait_final(w, Duration::from_secs(60));
+        run(w, "environment: material edit", &|k| {
+            let mut s = EditorState::from_document(doc.clone(), None);
+            s.set_input(
+                lobe,
+                "intensity",
+                Some(InputValue::Float(0.2 + 0.05 * k as f64)),
+                false,
+            );
+            (s.doc.clone(), orbit_fixed.clone())
+        });
+    }
+    w.fast_light_changes = true;
 }
 
 /// Prints the medians and worsts of the latencies (ms) to the first coarse, the first

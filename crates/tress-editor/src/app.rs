@@ -22,6 +22,8 @@ mod file_ops;
 mod grooms;
 mod menus;
 mod panels;
+mod preview_ui;
+pub mod render_export;
 mod workers;
 
 /// Start-up options of the app.
@@ -180,6 +182,8 @@ pub struct EditorApp {
     pub canvas_rect: egui::Rect,
     /// The fit actions' prompt and running job (`crate::fit`).
     pub fit: crate::fit::FitUi,
+    /// File → Export render…'s window and running job.
+    pub render_export: render_export::RenderExportUi,
     preview: Option<PreviewWorker>,
     compare_preview: Option<PreviewWorker>,
     plots: Option<PlotWorker>,
@@ -231,7 +235,8 @@ impl EditorApp {
                 groom_file: config.groom.clone(),
                 scene_file: config.scene.clone(),
                 ..PreviewSettings::default()
-            },
+            }
+            .with_prefs(config.preview.as_ref()),
             config,
             view: ViewSettings::default(),
             dialog: None,
@@ -241,6 +246,7 @@ impl EditorApp {
             canvas_to_screen: egui::emath::TSTransform::IDENTITY,
             canvas_rect: egui::Rect::NOTHING,
             fit: crate::fit::FitUi::default(),
+            render_export: render_export::RenderExportUi::default(),
             preview: None,
             compare_preview: None,
             plots: None,
@@ -357,6 +363,7 @@ impl EditorApp {
         self.dialogs(&ctx);
         self.fit_window(&ctx);
         self.export_window(&ctx);
+        self.render_export_windows(&ctx);
 
         self.feed_workers();
         self.update_view_textures(&ctx);

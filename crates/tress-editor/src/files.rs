@@ -37,6 +37,23 @@ pub struct Config {
     pub groom: Option<PathBuf>,
     /// The scene file the preview uses (None: the light presets).
     pub scene: Option<PathBuf>,
+    /// The preview's other scene choices (lights, environment, size, samples).
+    pub preview: Option<PreviewPrefs>,
+}
+
+/// The preview's scene choices kept with the session (not in the material graph).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PreviewPrefs {
+    /// The light preset.
+    pub light_preset: String,
+    /// The environment lighting the preview, if any.
+    pub environment: Option<crate::preview_scene::EnvSource>,
+    /// Its turn about +y, degrees.
+    pub env_rotation_deg: f32,
+    /// Preview image side, pixels.
+    pub size: u32,
+    /// Preview samples per pixel.
+    pub samples: u32,
 }
 
 impl Config {

@@ -13,6 +13,7 @@ pub mod fit;
 pub mod plots;
 pub mod ports;
 pub mod preview;
+pub mod preview_scene;
 pub mod render_glue;
 pub mod state;
 pub mod viewer;

@@ -27,6 +27,10 @@ struct Args {
     /// Lay the nodes out again after opening (an undoable edit).
     #[arg(long)]
     tidy: bool,
+    /// Light the preview with a built-in environment (`studio`, `sky`) or a lat-long
+    /// `.exr`/`.hdr` file (for this session; the picker in the preview panel does the same).
+    #[arg(long, value_name = "NAME|FILE")]
+    environment: Option<String>,
 }
 
 /// `--size WxH` (clap names the flag and the value in front of the reason).
@@ -77,6 +81,20 @@ fn main() -> ExitCode {
     let mut app = app;
     if args.tidy {
         app.state.tidy();
+    }
+    if let Some(e) = &args.environment {
+        let builtin = tress_editor::preview_scene::ASSET_ENVIRONMENTS
+            .iter()
+            .any(|(n, _)| *n == e.as_str());
+        app.preview_settings.environment = Some(if builtin {
+            tress_editor::preview_scene::EnvSource::Asset(e.clone())
+        } else {
+            if let Err(m) = tress_render::envmap::EnvMap::read(std::path::Path::new(e)) {
+                eprintln!("tress-editor: --environment {e}: {m}");
+                return ExitCode::from(2);
+            }
+            tress_editor::preview_scene::EnvSource::File(e.into())
+        });
     }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

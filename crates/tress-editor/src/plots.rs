@@ -171,7 +171,7 @@ impl PlotJob {
 /// The material in the plot crate's terms (the same shape; kept as a conversion so the
 /// editor builds whether tress-plot re-exports the shading crate's type or mirrors it).
 #[allow(clippy::clone_on_copy)]
-fn plot_material(m: &Material) -> tress_plot::Material {
+pub(crate) fn plot_material(m: &Material) -> tress_plot::Material {
     match m {
         Material::Afc(a) => tress_plot::Material::Afc(a.clone()),
         Material::Physical { params, multiple } => tress_plot::Material::Physical {

@@ -37,6 +37,34 @@ pub struct PreviewSettings {
     pub groom_file: Option<PathBuf>,
     /// A scene file used instead of the light preset and orbit (File → Open scene…).
     pub scene_file: Option<PathBuf>,
+    /// Samples per pixel of the final preview image.
+    pub samples: u32,
+    /// An environment lighting the hair instead of the preset's lights (the picker).
+    pub environment: Option<crate::preview_scene::EnvSource>,
+    /// The environment's turn about +y, degrees.
+    pub env_rotation_deg: f32,
+    /// The camera raised above the orbit plane, degrees (drag on the preview).
+    pub elevation_deg: f32,
+    /// The camera moved closer (> 1) or away (< 1) from the framed view (scroll).
+    pub zoom: f32,
+    /// The view shifted right and up, in view heights (middle- or shift-drag).
+    pub pan: [f32; 2],
+}
+
+impl PreviewSettings {
+    /// These settings with the choices remembered in the editor's config.
+    pub fn with_prefs(mut self, p: Option<&crate::files::PreviewPrefs>) -> Self {
+        if let Some(p) = p {
+            if LIGHT_PRESETS.contains(&p.light_preset.as_str()) {
+                self.light_preset = p.light_preset.clone();
+            }
+            self.environment = p.environment.clone();
+            self.env_rotation_deg = p.env_rotation_deg;
+            self.size = p.size.clamp(16, 2048);
+            self.samples = p.samples.clamp(1, 64);
+        }
+        self
+    }
 }
 
 impl Default for PreviewSettings {
@@ -49,6 +77,12 @@ impl Default for PreviewSettings {
             size: 256,
             groom_file: None,
             scene_file: None,
+            samples: 2,
+            environment: None,
+            env_rotation_deg: 0.0,
+            elevation_deg: 0.0,
+            zoom: 1.0,
+            pan: [0.0, 0.0],
         }
     }
 }
@@ -68,6 +102,10 @@ pub struct PreviewRequest {
     pub submitted: Instant,
     /// Set by the UI when a newer request supersedes this one.
     pub cancel: Arc<AtomicBool>,
+    /// Whether the worker keeps the scene files and environment maps it read for earlier
+    /// requests and lets many-light scenes use the renderer's half-resolution coarse shadow
+    /// maps (false only to measure the preview as it was without them).
+    pub fast_light_changes: bool,
 }
 
 /// A rendered preview image with its per-lobe parts (linear RGB, row-major, top row first).
@@ -120,6 +158,9 @@ pub struct PreviewWorker {
     /// the measurements).
     pub first_image_ms: Vec<f64>,
     last_generation_seen: u64,
+    /// Passed on as [`PreviewRequest::fast_light_changes`] (true unless a measurement turns
+    /// it off).
+    pub fast_light_changes: bool,
 }
 
 impl PreviewWorker {
@@ -141,6 +182,7 @@ impl PreviewWorker {
             thread,
             first_image_ms: Vec::new(),
             last_generation_seen: 0,
+            fast_light_changes: true,
         }
     }
 
@@ -159,6 +201,7 @@ impl PreviewWorker {
             generation: self.generation,
             submitted: Instant::now(),
             cancel,
+            fast_light_changes: self.fast_light_changes,
         };
         if let Some(tx) = &self.tx {
             let _ = tx.send(req);
@@ -203,6 +246,8 @@ fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResul
     let mut grooms: HashMap<GroomKey, Arc<crate::render_glue::PreviewHair>> = HashMap::new();
     // Shadow maps and hair preparation survive edits that keep the hair and lights.
     let mut session = tress_render::PreviewSession::new();
+    // Scene files and environment maps are read and sampled once, not on every light change.
+    let mut scenes = crate::preview_scene::SceneCache::default();
     while let Ok(mut req) = rx.recv() {
         // Only the newest request matters.
         while let Ok(newer) = rx.try_recv() {
@@ -239,9 +284,14 @@ fn worker_loop(rx: Receiver<PreviewRequest>, slot: Arc<Mutex<Option<PreviewResul
                 }
             },
         };
-        if let Err(message) = crate::render_glue::render(&req, &groom, &mut session, &|f| {
+        if !req.fast_light_changes {
+            scenes = crate::preview_scene::SceneCache::default();
+        }
+        session.set_light_ladder(req.fast_light_changes);
+        let r = crate::render_glue::render(&req, &groom, &mut scenes, &mut session, &|f| {
             publish(PreviewResult::Frame(Arc::new(f)))
-        }) {
+        });
+        if let Err(message) = r {
             publish(PreviewResult::Error {
                 generation: req.generation,
                 message,

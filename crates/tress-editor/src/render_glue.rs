@@ -89,6 +89,7 @@ fn to_frame(
 pub fn render(
     req: &PreviewRequest,
     hair: &PreviewHair,
+    scenes: &mut crate::preview_scene::SceneCache,
     session: &mut PreviewSession,
     emit: &(dyn Fn(PreviewFrame) + Sync),
 ) -> Result<(), String> {
@@ -97,11 +98,11 @@ pub fn render(
         return Ok(());
     }
     let groom = &hair.groom;
-    let scene = preview_scene(&req.settings, hair)?;
+    let scene = scenes.scene(&req.settings, hair.bounds, groom.head)?;
     let settings = RenderSettings {
         width: req.settings.size,
         height: req.settings.size,
-        samples: 2,
+        samples: req.settings.samples.max(1),
         threads: 0,
         seed: 0,
         exposure: 0.0,
@@ -130,19 +131,8 @@ pub fn render(
 }
 
 /// The scene the preview shows (and the image fit sees): the chosen scene file with its own
-/// camera, lights and environment, or the light preset framed on the hair; turned by the orbit.
+/// camera, lights and environment, or the light preset (or environment) framed on the hair;
+/// turned by the orbit and moved by the preview's camera controls (`crate::preview_scene`).
 pub fn preview_scene(settings: &PreviewSettings, hair: &PreviewHair) -> Result<Scene, String> {
-    let groom = &hair.groom;
-    let scene = match &settings.scene_file {
-        Some(p) => {
-            let text = tress_io::read_text_bounded(p, tress_io::limits::SCENE_BYTES)
-                .map_err(|e| format!("{}: {e}", p.display()))?;
-            Scene::from_json(&text, &p.display().to_string(), hair.bounds, groom.head)
-                .map_err(|e| e.to_string())?
-        }
-        None => Scene::framed(hair.bounds, &settings.light_preset, groom.head)
-            .ok_or_else(|| format!("unknown light preset `{}`", settings.light_preset))?,
-    };
-    // Camera and lights turn together, so a preset keeps its look from every side.
-    Ok(scene.orbit_rig(settings.orbit_deg))
+    crate::preview_scene::SceneCache::default().scene(settings, hair.bounds, hair.groom.head)
 }

@@ -47,6 +47,12 @@ fn open_through_menu(h: &mut Harness<'static, EditorApp>, item: &str, path: &Pat
     h.run_steps(2);
     assert!(matches!(h.state().dialog, Some(Dialog::OpenPreview(..))));
     // The dialog's path field is the last text input drawn (the side panel has its own).
+    // Text goes to the focused field: focus it first.
+    h.get_all_by_role(egui::accesskit::Role::TextInput)
+        .last()
+        .expect("the dialog has a path field")
+        .focus();
+    h.run_steps(1);
     h.get_all_by_role(egui::accesskit::Role::TextInput)
         .last()
         .expect("the dialog has a path field")
@@ -57,7 +63,6 @@ fn open_through_menu(h: &mut Harness<'static, EditorApp>, item: &str, path: &Pat
 }
 
 #[test]
-#[ignore = "written against the Open groom dialog before it was merged with the other menus; fails at the menu step, to be fixed next (issue 15)"]
 fn open_groom_and_scene_from_the_file_menu_are_remembered() {
     let o = opts("open");
     let usd = repo("tests/data/usd/linear_zup.usda");
@@ -88,7 +93,6 @@ fn open_groom_and_scene_from_the_file_menu_are_remembered() {
 }
 
 #[test]
-#[ignore = "written against the Open groom dialog before it was merged with the other menus; fails at the menu step, to be fixed next (issue 15)"]
 fn a_bad_groom_is_an_error_dialog_and_changes_nothing() {
     let o = opts("bad");
     let bad = o.config_dir.clone().unwrap().join("lying.data");

@@ -62,16 +62,18 @@ fn with_environment(p: &Prepared) -> crate::Scene {
     s
 }
 
-/// Wall time of the last image of a preview session's render after the lights changed
-/// (the session warm: same strands, material and camera), best of `repeats`.
+/// Wall times of a preview session's first image, first full-size image and last image after
+/// the lights changed (the session warm: same strands, material and camera), medians of
+/// `repeats`; `light_ladder` as [`PreviewSession::set_light_ladder`].
 fn preview_after_light_change(
     p: &Prepared,
     scene: &crate::Scene,
     repeats: usize,
-) -> Result<Duration, RenderError> {
+    light_ladder: bool,
+) -> Result<[Duration; 3], RenderError> {
     let mut session = PreviewSession::new();
+    session.set_light_ladder(light_ladder);
     let cancel = AtomicBool::new(false);
-    let mut best = Duration::MAX;
     let mut s = scene.clone();
     session.render(
         &s,
@@ -81,23 +83,37 @@ fn preview_after_light_change(
         &cancel,
         &mut |_, _| {},
     )?;
+    let mut times: [Vec<Duration>; 3] = Default::default();
     for k in 0..repeats {
         // A light change: the environment turns (its lights and their shadow maps with it);
         // three-light scenes turn their lights the same way.
         s = scene.orbit_rig(7.0 * (k + 1) as f32);
         s.camera = scene.camera;
         let t0 = Instant::now();
+        let (mut first, mut full) = (None, None);
+        let width = p.settings.width;
         session.render(
             &s,
             &p.groom.strands,
             &p.material,
             &p.settings,
             &cancel,
-            &mut |_, _| {},
+            &mut |img, _| {
+                first.get_or_insert(t0.elapsed());
+                if img.width == width {
+                    full.get_or_insert(t0.elapsed());
+                }
+            },
         )?;
-        best = best.min(t0.elapsed());
+        let last = t0.elapsed();
+        times[0].push(first.unwrap_or(last));
+        times[1].push(full.unwrap_or(last));
+        times[2].push(last);
     }
-    Ok(best)
+    Ok(times.map(|mut v| {
+        v.sort();
+        v[v.len() / 2]
+    }))
 }
 
 /// The report of `tress bench environment`: preview (256², 10k strands) after a light change
@@ -111,8 +127,9 @@ pub fn env_report(repeats: usize) -> Result<String, RenderError> {
         ..PREVIEW
     });
     let env_scene = with_environment(&preview);
-    let t_env = preview_after_light_change(&preview, &env_scene, repeats)?;
-    let t_three = preview_after_light_change(&preview, &preview.scene, repeats)?;
+    let t_before = preview_after_light_change(&preview, &env_scene, repeats, false)?;
+    let t_env = preview_after_light_change(&preview, &env_scene, repeats, true)?;
+    let t_three = preview_after_light_change(&preview, &preview.scene, repeats, true)?;
     let fin = prepare(&FINAL);
     let fin_env = with_environment(&fin);
     let time = |scene: &crate::Scene| -> Result<Duration, RenderError> {
@@ -129,13 +146,25 @@ pub fn env_report(repeats: usize) -> Result<String, RenderError> {
     };
     let f_three = time(&fin.scene)?;
     let f_env = time(&fin_env)?;
+    let steps = |t: [Duration; 3]| {
+        format!(
+            "first image {:.1} ms, first 256² {:.1} ms, final {:.1} ms",
+            ms(t[0]),
+            ms(t[1]),
+            ms(t[2])
+        )
+    };
     Ok(format!(
         "environment ({} directional lights by median cut, each with its deep opacity map)\n\
-         preview 256² 10k×16 after a light change: {:.1} ms with the environment (target 300 ms), {:.1} ms with three lights\n\
+         preview 256² 10k×16 after a light change (medians of {repeats}; target 300 ms):\n\
+         \x20 environment: {}\n\
+         \x20 environment, before (coarse maps at full resolution): {}\n\
+         \x20 three lights: {}\n\
          {}: {:.2} s with three lights, {:.2} s with the environment: {:.2}x (target <= 2x)\n",
         env_scene.lights.len(),
-        ms(t_env),
-        ms(t_three),
+        steps(t_env),
+        steps(t_before),
+        steps(t_three),
         FINAL.name,
         f_three.as_secs_f64(),
         f_env.as_secs_f64(),

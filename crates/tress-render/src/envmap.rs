@@ -109,23 +109,35 @@ impl EnvMap {
             Some("hdr") => image::ImageFormat::Hdr,
             _ => return Err("an environment is an .exr or .hdr file".into()),
         };
-        let len = std::fs::metadata(path)
-            .map_err(|e| format!("cannot read: {e}"))?
-            .len();
-        if len > MAX_ENV_BYTES {
+        let bytes = tress_io::read_bounded(path, MAX_ENV_BYTES).map_err(|e| e.to_string())?;
+        EnvMap::decode_as(&bytes, format, ext.as_deref().unwrap_or_default())
+    }
+
+    /// Decodes a lat-long map held in memory; `ext` (`exr` or `hdr`) names its format.
+    pub fn decode(bytes: &[u8], ext: &str) -> Result<EnvMap, String> {
+        let format = match ext.to_ascii_lowercase().as_str() {
+            "exr" => image::ImageFormat::OpenExr,
+            "hdr" => image::ImageFormat::Hdr,
+            _ => return Err("an environment is an .exr or .hdr file".into()),
+        };
+        if bytes.len() as u64 > MAX_ENV_BYTES {
             return Err(format!(
-                "{len} bytes: larger than the {MAX_ENV_BYTES}-byte limit"
+                "{} bytes: larger than the {MAX_ENV_BYTES}-byte limit",
+                bytes.len()
             ));
         }
-        let mut reader = image::ImageReader::open(path).map_err(|e| format!("cannot read: {e}"))?;
-        reader.set_format(format);
+        EnvMap::decode_as(bytes, format, ext)
+    }
+
+    fn decode_as(bytes: &[u8], format: image::ImageFormat, ext: &str) -> Result<EnvMap, String> {
+        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), format);
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(MAX_ENV_WIDTH);
         limits.max_image_height = Some(MAX_ENV_WIDTH / 2);
         reader.limits(limits);
         let img = reader
             .decode()
-            .map_err(|e| format!("not a readable {} image: {e}", ext.unwrap_or_default()))?
+            .map_err(|e| format!("not a readable {ext} image: {e}"))?
             .into_rgb32f();
         let (w, h) = img.dimensions();
         let texels = img.pixels().map(|p| Rgb::new(p[0], p[1], p[2])).collect();

@@ -69,11 +69,22 @@ pub fn render_preview(
 /// visible fragment's point, weight, fiber frame and lights: a deep framebuffer). After a
 /// material edit only the material is evaluated. The images are bit for bit those of
 /// [`render_preview`].
-#[derive(Default)]
 pub struct PreviewSession {
     pub(crate) cached: Option<CachedShadows>,
     /// The shading inputs of the levels of the last preview (all made with `cached`).
     pub(crate) views: Vec<KeptView>,
+    /// Whether scenes of many lights get half-resolution coarse maps ([`MANY_LIGHTS`]).
+    light_ladder: bool,
+}
+
+impl Default for PreviewSession {
+    fn default() -> Self {
+        PreviewSession {
+            cached: None,
+            views: Vec::new(),
+            light_ladder: true,
+        }
+    }
 }
 
 /// Most memory the kept views of a [`PreviewSession`] may hold, bytes (a 256² preview's
@@ -116,13 +127,33 @@ pub(crate) struct Level {
 /// the last level, the one that stays on screen, has the exact maps.
 pub(crate) const PREVIEW_SHADOW_STRIDE: u32 = 4;
 
+/// Lights above which the levels before the last also halve their shadow maps' resolution
+/// (to no less than [`COARSE_MIN_DOM_RES`]): an environment's eight or more maps of one strand
+/// in four still kept its first image waiting; the three-light presets keep full-resolution
+/// coarse maps.
+pub(crate) const MANY_LIGHTS: usize = 4;
+
+/// The smallest shadow map resolution of a coarse level (texels per side).
+pub(crate) const COARSE_MIN_DOM_RES: usize = 48;
+
 impl Level {
     /// The levels of [`preview_levels`] for `settings`. A level below the full size draws
     /// one strand in as many as the size is divided by (at most four), as wide as that many.
-    /// Every level's shadow maps have the settings' resolution and layers; all levels but the
-    /// last share maps of one strand in [`PREVIEW_SHADOW_STRIDE`].
-    pub(crate) fn ladder(settings: &RenderSettings) -> Vec<Level> {
+    /// Every level's shadow maps have the settings' layers; all levels but the last share maps
+    /// of one strand in [`PREVIEW_SHADOW_STRIDE`], at the settings' resolution or, with more
+    /// than [`MANY_LIGHTS`] `lights` and `light_ladder` on, half of it. The last level's
+    /// maps are the settings' exact ones.
+    pub(crate) fn ladder(
+        settings: &RenderSettings,
+        lights: usize,
+        light_ladder: bool,
+    ) -> Vec<Level> {
         let q = Quality::for_settings(settings);
+        let coarse_res = if light_ladder && lights > MANY_LIGHTS {
+            (q.dom_res / 2).max(COARSE_MIN_DOM_RES).min(q.dom_res)
+        } else {
+            q.dom_res
+        };
         let sizes = preview_levels(settings);
         let count = sizes.len();
         sizes
@@ -132,6 +163,11 @@ impl Level {
                 size: (w, h, s),
                 quality: Quality {
                     k: if s <= 1 { 8 } else { q.k },
+                    dom_res: if i + 1 == count {
+                        q.dom_res
+                    } else {
+                        coarse_res
+                    },
                     ..q
                 },
                 stride: (settings.width / w.max(1)).clamp(1, 4),
@@ -167,11 +203,12 @@ pub(crate) struct CachedShadows {
 
 impl CachedShadows {
     pub(crate) fn matches(&self, scene: &Scene, hair: &StrandSet) -> bool {
-        self.lights == scene.lights
-            && self.head == scene.head
-            && self.offsets == hair.offsets
-            && self.radii == hair.radii
-            && self.points == hair.points
+        self.lights == scene.lights && self.head == scene.head && self.same_hair(hair)
+    }
+
+    /// Whether the hair preparation is that of `hair` (it does not depend on the lights).
+    fn same_hair(&self, hair: &StrandSet) -> bool {
+        self.offsets == hair.offsets && self.radii == hair.radii && self.points == hair.points
     }
 }
 
@@ -191,10 +228,20 @@ impl PreviewSession {
     ) -> bool {
         self.cached.as_ref().is_some_and(|c| {
             c.matches(scene, hair)
-                && Level::ladder(settings)
+                && Level::ladder(settings, scene.lights.len(), self.light_ladder)
                     .iter()
                     .all(|l| c.doms.iter().any(|(k, _)| *k == l.dom_key()))
         })
+    }
+
+    /// Turns off (or on again) the half-resolution coarse shadow maps of many-light scenes,
+    /// so a benchmark can set the ladder beside the ladder without them in one run. The last
+    /// level is the same either way.
+    pub fn set_light_ladder(&mut self, on: bool) {
+        if on != self.light_ladder {
+            self.light_ladder = on;
+            self.clear();
+        }
     }
 
     /// Forgets the kept shadow maps and views (they are rebuilt by the next render).
@@ -223,27 +270,37 @@ impl PreviewSession {
         on_image: &mut (dyn FnMut(&Aovs, PreviewStep) + Send),
     ) -> Result<Aovs, RenderError> {
         check_inputs(scene, hair, settings)?;
-        let levels = Level::ladder(settings);
-        let PreviewSession { cached, views } = self;
+        let levels = Level::ladder(settings, scene.lights.len(), self.light_ladder);
+        let PreviewSession { cached, views, .. } = self;
         with_threads(settings.threads, || {
-            if !cached.as_ref().is_some_and(|c| c.matches(scene, hair)) {
-                *cached = None;
-                views.clear();
-                if cancel.load(std::sync::atomic::Ordering::Relaxed) {
-                    return Err(RenderError::Cancelled);
+            match cached.as_mut() {
+                Some(c) if c.matches(scene, hair) => {}
+                // New lights on the same strands (a light change) keep the hair preparation.
+                Some(c) if c.same_hair(hair) => {
+                    c.lights = scene.lights.clone();
+                    c.head = scene.head;
+                    c.doms.clear();
+                    views.clear();
                 }
-                let mut ph = crate::timing::Phases::start();
-                let prep = crate::geom::HairPrep::new(hair);
-                ph.mark("hair prep");
-                *cached = Some(CachedShadows {
-                    points: hair.points.clone(),
-                    radii: hair.radii.clone(),
-                    offsets: hair.offsets.clone(),
-                    lights: scene.lights.clone(),
-                    head: scene.head,
-                    hair: prep,
-                    doms: Vec::new(),
-                });
+                _ => {
+                    *cached = None;
+                    views.clear();
+                    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+                        return Err(RenderError::Cancelled);
+                    }
+                    let mut ph = crate::timing::Phases::start();
+                    let prep = crate::geom::HairPrep::new(hair);
+                    ph.mark("hair prep");
+                    *cached = Some(CachedShadows {
+                        points: hair.points.clone(),
+                        radii: hair.radii.clone(),
+                        offsets: hair.offsets.clone(),
+                        lights: scene.lights.clone(),
+                        head: scene.head,
+                        hair: prep,
+                        doms: Vec::new(),
+                    });
+                }
             }
             let Some(c) = cached.as_mut() else {
                 return Err(RenderError::Cancelled);

@@ -15,6 +15,8 @@ pub enum PreviewFile {
     Groom,
     /// A scene file (JSON).
     Scene,
+    /// A lat-long environment map (`.exr`, `.hdr`).
+    Environment,
 }
 
 impl EditorApp {
@@ -99,6 +101,7 @@ impl EditorApp {
         ui.heading(match what {
             PreviewFile::Groom => "Open groom (.hair, .data, .usda, .usdc, .usdz)",
             PreviewFile::Scene => "Open scene (JSON: camera, lights, environment)",
+            PreviewFile::Environment => "Open environment (lat-long .exr or .hdr)",
         });
         let r = ui.add(egui::TextEdit::singleline(&mut path).desired_width(520.0));
         let enter = r.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter));
@@ -113,6 +116,7 @@ impl EditorApp {
                 match what {
                     PreviewFile::Groom => self.open_groom(Some(&p)),
                     PreviewFile::Scene => self.open_scene(Some(&p)),
+                    PreviewFile::Environment => self.open_environment(&p),
                 }
                 next = Some(self.dialog.clone());
             } else {

@@ -109,6 +109,7 @@ impl EditorApp {
                     self.open_export(ui.ctx());
                     ui.close();
                 }
+                self.render_export_menu(ui);
                 ui.separator();
                 if ui.button("Quit").clicked() {
                     self.request_quit();

@@ -145,9 +145,12 @@ impl EditorApp {
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 4.0, Color32::from_rgb(38, 38, 42));
         let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+        let wipe_shown = self.live_tex.is_some() && self.a_tex.is_some();
+        self.preview_navigation(ui, &resp, wipe_shown);
+        let panning = ui.input(|i| i.modifiers.shift);
         match (&self.live_tex, &self.a_tex) {
             (Some(b), Some(a)) => {
-                if resp.dragged() || resp.clicked() {
+                if (resp.dragged_by(egui::PointerButton::Primary) && !panning) || resp.clicked() {
                     if let Some(p) = resp.interact_pointer_pos() {
                         self.view.wipe = ((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0);
                     }
@@ -262,6 +265,7 @@ impl EditorApp {
                         });
                 });
                 ui.end_row();
+                self.preview_scene_rows(ui);
                 ui.label("Orbit");
                 // The orbit slider re-renders on release, not on every drag step.
                 let mut orbit = self.preview_settings.orbit_deg;
