@@ -24,6 +24,8 @@ mod file_ops;
 mod grooms;
 mod menus;
 mod panels;
+mod preview_ui;
+pub mod render_export;
 mod workers;
 
 /// Start-up options of the app.
@@ -184,6 +186,8 @@ pub struct EditorApp {
     pub fit: crate::fit::FitUi,
     /// The quick-add popup (Tab / Shift+A), when open.
     pub quick_add: Option<QuickAdd>,
+    /// File → Export render…'s window and running job.
+    pub render_export: render_export::RenderExportUi,
     preview: Option<PreviewWorker>,
     compare_preview: Option<PreviewWorker>,
     plots: Option<PlotWorker>,
@@ -235,7 +239,8 @@ impl EditorApp {
                 groom_file: config.groom.clone(),
                 scene_file: config.scene.clone(),
                 ..PreviewSettings::default()
-            },
+            }
+            .with_prefs(config.preview.as_ref()),
             config,
             view: ViewSettings::default(),
             dialog: None,
@@ -246,6 +251,7 @@ impl EditorApp {
             canvas_rect: egui::Rect::NOTHING,
             fit: crate::fit::FitUi::default(),
             quick_add: None,
+            render_export: render_export::RenderExportUi::default(),
             preview: None,
             compare_preview: None,
             plots: None,
@@ -364,6 +370,7 @@ impl EditorApp {
         self.quick_add_window(&ctx);
         self.fit_window(&ctx);
         self.export_window(&ctx);
+        self.render_export_windows(&ctx);
 
         self.feed_workers();
         self.update_view_textures(&ctx);

@@ -30,6 +30,10 @@ struct Args {
     /// The plot the panel shows first: azimuthal, longitudinal, heatmap or dual.
     #[arg(long, value_name = "KIND", value_parser = parse_plot)]
     plot: Option<tress_editor::plots::PlotSlot>,
+    /// Light the preview with a built-in environment (`studio`, `sky`) or a lat-long
+    /// `.exr`/`.hdr` file (for this session; the picker in the preview panel does the same).
+    #[arg(long, value_name = "NAME|FILE")]
+    environment: Option<String>,
 }
 
 /// `--plot KIND`: one of the panel's plots.
@@ -95,6 +99,20 @@ fn main() -> ExitCode {
     }
     if let Some(p) = args.plot {
         app.view.plot = p;
+    }
+    if let Some(e) = &args.environment {
+        let builtin = tress_editor::preview_scene::ASSET_ENVIRONMENTS
+            .iter()
+            .any(|(n, _)| *n == e.as_str());
+        app.preview_settings.environment = Some(if builtin {
+            tress_editor::preview_scene::EnvSource::Asset(e.clone())
+        } else {
+            if let Err(m) = tress_render::envmap::EnvMap::read(std::path::Path::new(e)) {
+                eprintln!("tress-editor: --environment {e}: {m}");
+                return ExitCode::from(2);
+            }
+            tress_editor::preview_scene::EnvSource::File(e.into())
+        });
     }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
