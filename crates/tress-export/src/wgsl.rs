@@ -20,6 +20,9 @@ const PHYSICAL: &str = include_str!("wgsl/physical.wgsl");
 /// GPU test fails if the two ever differ).
 const GLINT_STREAM: u64 = 0x6c17;
 
+/// Rows of the physical dual-scattering table per generated switch (see its use).
+const PHYSICAL_ROWS_PER_BLOCK: usize = 32;
+
 /// An f32 as a WGSL expression that reads back bit for bit (non-finite values by bit cast).
 pub(crate) fn lit(x: f32) -> String {
     if x.is_finite() {
@@ -690,45 +693,63 @@ pub fn generate(compiled: &CompiledMaterial, doc: &Document) -> Result<String, E
             }
             // One switch case per table row (a jump table): GPU compilers copy a large
             // constant or private array per call or per invocation, which on a software
-            // rasterizer costs minutes.
+            // rasterizer costs minutes. The cases go in blocks of PHYSICAL_ROWS_PER_BLOCK, one
+            // function each, under a switch on the block: Mesa's lavapipe (22.3, LLVM 15)
+            // miscompiles one switch of all 193 cases (rows 0..=112 all read row 113).
             let v3 = |a: &[f32]| format!("vec3<f32>({}, {}, {})", lit(a[0]), lit(a[1]), lit(a[2]));
-            let mut cases = String::new();
-            for (k, row) in vals.chunks(44).enumerate() {
-                let lobe = |l: usize| &row[11 * l..11 * l + 11];
-                let arr = |off: usize| {
-                    format!(
-                        "array<vec3<f32>, 4>({}, {}, {}, {})",
-                        v3(&lobe(0)[off..]),
-                        v3(&lobe(1)[off..]),
-                        v3(&lobe(2)[off..]),
-                        v3(&lobe(3)[off..])
-                    )
-                };
-                let v4 = |off: usize| {
-                    format!(
-                        "vec4<f32>({}, {}, {}, {})",
-                        lit(lobe(0)[off]),
-                        lit(lobe(1)[off]),
-                        lit(lobe(2)[off]),
-                        lit(lobe(3)[off])
-                    )
-                };
+            let zero = "TressPhysicalRow(array<vec3<f32>, 4>(), array<vec3<f32>, 4>(), vec4<f32>(), vec4<f32>(), array<vec3<f32>, 4>())";
+            let mut blocks = String::new();
+            let mut outer = String::new();
+            for (b, block) in vals.chunks(44 * PHYSICAL_ROWS_PER_BLOCK).enumerate() {
+                let mut cases = String::new();
+                for (j, row) in block.chunks(44).enumerate() {
+                    let k = b * PHYSICAL_ROWS_PER_BLOCK + j;
+                    let lobe = |l: usize| &row[11 * l..11 * l + 11];
+                    let arr = |off: usize| {
+                        format!(
+                            "array<vec3<f32>, 4>({}, {}, {}, {})",
+                            v3(&lobe(0)[off..]),
+                            v3(&lobe(1)[off..]),
+                            v3(&lobe(2)[off..]),
+                            v3(&lobe(3)[off..])
+                        )
+                    };
+                    let v4 = |off: usize| {
+                        format!(
+                            "vec4<f32>({}, {}, {}, {})",
+                            lit(lobe(0)[off]),
+                            lit(lobe(1)[off]),
+                            lit(lobe(2)[off]),
+                            lit(lobe(3)[off])
+                        )
+                    };
+                    let _ = writeln!(
+                        cases,
+                        "        case {k}u: {{ return TressPhysicalRow({}, {}, {}, {}, {}); }}",
+                        arr(0),
+                        arr(3),
+                        v4(6),
+                        v4(7),
+                        arr(8)
+                    );
+                }
                 let _ = writeln!(
-                    cases,
-                    "        case {k}u: {{ return TressPhysicalRow({}, {}, {}, {}, {}); }}",
-                    arr(0),
-                    arr(3),
-                    v4(6),
-                    v4(7),
-                    arr(8)
+                    blocks,
+                    "\nfn tress_physical_rows_{b}(k: u32) -> TressPhysicalRow {{\n    switch k {{\n{cases}\
+                     \x20       default: {{ return {zero}; }}\n    }}\n}}"
+                );
+                let _ = writeln!(
+                    outer,
+                    "        case {b}u: {{ return tress_physical_rows_{b}(k); }}"
                 );
             }
             let _ = writeln!(
                 out,
                 "\n// The physical dual-scattering table of this fiber: {TABLE_SIZE} rows (per lobe R, TT, TRT,\n\
-                 // residual: back and forward integrals, θ_h mean and variance, forward-scattering weight).\n\
-                 fn tress_physical_row(k: u32) -> TressPhysicalRow {{\n    switch k {{\n{cases}\
-                 \x20       default: {{ return TressPhysicalRow(array<vec3<f32>, 4>(), array<vec3<f32>, 4>(), vec4<f32>(), vec4<f32>(), array<vec3<f32>, 4>()); }}\n    }}\n}}\n"
+                 // residual: back and forward integrals, θ_h mean and variance, forward-scattering weight),\n\
+                 // {PHYSICAL_ROWS_PER_BLOCK} rows per function.\n{blocks}\n\
+                 fn tress_physical_row(k: u32) -> TressPhysicalRow {{\n    switch k / {PHYSICAL_ROWS_PER_BLOCK}u {{\n{outer}\
+                 \x20       default: {{ return {zero}; }}\n    }}\n}}\n"
             );
             out.push_str(&material_fn(&view, &kind));
             out.push_str(
