@@ -171,11 +171,29 @@ fn check_main(@builtin(global_invocation_id) id: vec3<u32>) {{\n\
 }
 
 fn run(gpu: &Gpu, module: &str, rows: &[Row]) -> Vec<f32> {
+    let mut input = Vec::with_capacity(rows.len() * IN);
+    for r in rows {
+        input.extend(r.wo);
+        input.extend(r.wi);
+        input.extend([r.h, r.t, r.uv[0], r.uv[1], r.n, f32::from_bits(r.strand)]);
+    }
+    dispatch(
+        gpu,
+        harness(module),
+        &input,
+        rows.len() * OUT,
+        rows.len().div_ceil(64) as u32,
+    )
+}
+
+/// Runs `check_main` of `source` in `groups` workgroups on `input` (binding 0) and returns the
+/// `out_len` floats it wrote to binding 1.
+fn dispatch(gpu: &Gpu, source: String, input: &[f32], out_len: usize, groups: u32) -> Vec<f32> {
     use wgpu::util::DeviceExt;
     let d = &gpu.device;
     let shader = d.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("exported"),
-        source: wgpu::ShaderSource::Wgsl(harness(module).into()),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
     });
     let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: None,
@@ -185,19 +203,13 @@ fn run(gpu: &Gpu, module: &str, rows: &[Row]) -> Vec<f32> {
         compilation_options: Default::default(),
         cache: None,
     });
-    let mut input = Vec::with_capacity(rows.len() * IN);
-    for r in rows {
-        input.extend(r.wo);
-        input.extend(r.wi);
-        input.extend([r.h, r.t, r.uv[0], r.uv[1], r.n, f32::from_bits(r.strand)]);
-    }
     let bytes: Vec<u8> = input.iter().flat_map(|v| v.to_le_bytes()).collect();
     let rows_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: None,
         contents: &bytes,
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let size = (rows.len() * OUT * 4) as u64;
+    let size = (out_len * 4) as u64;
     let out_buf = d.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size,
@@ -229,7 +241,7 @@ fn run(gpu: &Gpu, module: &str, rows: &[Row]) -> Vec<f32> {
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind, &[]);
-        pass.dispatch_workgroups(rows.len().div_ceil(64) as u32, 1, 1);
+        pass.dispatch_workgroups(groups, 1, 1);
     }
     enc.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, size);
     gpu.queue.submit([enc.finish()]);
@@ -320,14 +332,7 @@ fn exported_wgsl_matches_eval_on_the_gpu() {
                 cpu[k][c],
                 out[k * OUT + offset + c]
             );
-            // Known bug (issue 16): the physical model's exported dual scattering differs from
-            // the CPU on some rows; checked only with TRESS_EXPORT_GPU_PHYSICAL=1 until fixed.
-            let known_physical_dual = multiple
-                && module.contains("fn tress_physical_dual(")
-                && std::env::var_os("TRESS_EXPORT_GPU_PHYSICAL").is_none();
-            if known_physical_dual {
-                eprintln!("{name} {what}: not checked (known physical dual-scattering bug)");
-            } else if e.is_nan() || e > TOLERANCE {
+            if e.is_nan() || e > TOLERANCE {
                 failures.push(format!("{name} {what}: {e:.3e} at row {k}"));
             }
         }
@@ -336,5 +341,66 @@ fn exported_wgsl_matches_eval_on_the_gpu() {
     assert!(
         failures.is_empty(),
         "GPU vs CPU beyond {TOLERANCE}: {failures:?}"
+    );
+}
+
+/// The physical dual-scattering table as the GPU reads it, row by row, bit for bit against the
+/// table the CPU builds (a GPU compiler once read rows 0..=112 of a 193-case switch as row 113).
+#[test]
+fn exported_physical_table_reads_back_exactly_on_the_gpu() {
+    use tress_shading::dual::PhysicalTables;
+    use tress_shading::material::Material;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let g = root.join("graphs/physical_brown.json");
+    let compiled = tress_graph::compile_file(&g).unwrap();
+    let Material::Physical { params, .. } = compiled.template() else {
+        panic!("{} is not a physical graph", g.display());
+    };
+    let table = PhysicalTables::build(params);
+    let module = tress_export::export_file(&g, tress_export::Format::Wgsl, "x.wgsl")
+        .map(|o| o.text)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let source = format!(
+        "{module}\n\
+@group(0) @binding(0) var<storage, read> rows: array<f32>;\n\
+@group(0) @binding(1) var<storage, read_write> results: array<f32>;\n\
+fn put3(o: u32, v: vec3<f32>) {{ results[o] = v.x; results[o + 1u] = v.y; results[o + 2u] = v.z; }}\n\
+@compute @workgroup_size(1)\n\
+fn check_main(@builtin(global_invocation_id) id: vec3<u32>) {{\n\
+    // The row offset read from the input keeps the binding (it is 0).\n\
+    let k = id.x + u32(rows[0]);\n\
+    let r = tress_physical_row(k);\n\
+    for (var l = 0u; l < 4u; l = l + 1u) {{\n\
+        let o = k * 44u + 11u * l;\n\
+        put3(o, r.back[l]);\n\
+        put3(o + 3u, r.forward[l]);\n\
+        results[o + 6u] = r.shift[l];\n\
+        results[o + 7u] = r.var_[l];\n\
+        put3(o + 8u, r.scatter[l]);\n\
+    }}\n\
+}}\n"
+    );
+    let n = table.rows.len();
+    let gpu_rows = dispatch(&gpu(), source, &[0.0; 4], n * 44, n as u32);
+    let mut wrong = Vec::new();
+    for (k, r) in table.rows.iter().enumerate() {
+        let mut cpu = Vec::with_capacity(44);
+        for l in 0..4 {
+            cpu.extend(r.back[l].to_array());
+            cpu.extend(r.forward[l].to_array());
+            cpu.extend([r.shift[l], r.var[l]]);
+            cpu.extend(r.scatter[l].to_array());
+        }
+        if cpu
+            .iter()
+            .zip(&gpu_rows[k * 44..k * 44 + 44])
+            .any(|(a, b)| a.to_bits() != b.to_bits())
+        {
+            wrong.push(k);
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "GPU table rows differing from the CPU's: {wrong:?}"
     );
 }

@@ -150,17 +150,25 @@ struct TressPhysicalRow {
 
 fn tress_physical_row_at(theta: f32) -> TressPhysicalRow {
     let lk = tress_table_lookup(theta);
-    let a = tress_physical_row(lk.i);
-    let b = tress_physical_row(lk.i + 1u);
     let t = lk.t;
+    // Both rows through one call site in a loop: the large table function is inlined once,
+    // not twice (a software rasterizer compiles the shader in a fraction of the time).
+    var a: TressPhysicalRow;
     var r: TressPhysicalRow;
-    for (var l = 0u; l < 4u; l = l + 1u) {
-        r.back[l] = a.back[l] + (b.back[l] - a.back[l]) * t;
-        r.forward[l] = a.forward[l] + (b.forward[l] - a.forward[l]) * t;
-        r.scatter[l] = a.scatter[l] + (b.scatter[l] - a.scatter[l]) * t;
+    for (var j = 0u; j < 2u; j = j + 1u) {
+        let b = tress_physical_row(lk.i + j);
+        if j == 0u {
+            a = b;
+            continue;
+        }
+        for (var l = 0u; l < 4u; l = l + 1u) {
+            r.back[l] = a.back[l] + (b.back[l] - a.back[l]) * t;
+            r.forward[l] = a.forward[l] + (b.forward[l] - a.forward[l]) * t;
+            r.scatter[l] = a.scatter[l] + (b.scatter[l] - a.scatter[l]) * t;
+        }
+        r.shift = a.shift + (b.shift - a.shift) * t;
+        r.var_ = a.var_ + (b.var_ - a.var_) * t;
     }
-    r.shift = a.shift + (b.shift - a.shift) * t;
-    r.var_ = a.var_ + (b.var_ - a.var_) * t;
     return r;
 }
 
