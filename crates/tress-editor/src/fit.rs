@@ -36,6 +36,8 @@ pub struct FitJob {
     rx: Receiver<FitMessage>,
     /// The last progress line.
     pub progress: String,
+    /// The physical graph a physical fit fits to (the plots' overlay shows it after).
+    pub physical: Option<PathBuf>,
 }
 
 impl FitJob {
@@ -72,13 +74,15 @@ impl FitJob {
             cancel,
             rx,
             progress: "starting…".into(),
+            physical: None,
         }
     }
 
     /// Fits the AFC lobes of `doc` to the physical graph at `physical` (its output a
     /// constant `physical_hair`).
     pub fn physical(doc: Document, physical: PathBuf, wake: impl Fn() + Send + 'static) -> FitJob {
-        FitJob::spawn("Fit to physical", wake, move |_, progress| {
+        let source = physical.clone();
+        let mut job = FitJob::spawn("Fit to physical", wake, move |_, progress| {
             progress(format!("fitting to {}…", physical.display()));
             let params = physical_params(&physical)?;
             let fit = tress_fit::fit_physical(&params)
@@ -93,7 +97,9 @@ impl FitJob {
                     fit.error.total
                 ),
             ))
-        })
+        });
+        job.physical = Some(source);
+        job
     }
 
     /// Fits the constant lobe inputs of `doc` to the image at `target`, rendered with the
@@ -310,10 +316,17 @@ impl crate::app::EditorApp {
         if let Some(job) = &mut self.fit.job {
             if let Some(r) = job.poll() {
                 let label = job.label.clone();
+                let physical = job.physical.clone();
                 self.fit.job = None;
                 match r {
                     Ok((doc, summary)) => {
                         self.state.edit(&label, None, true, |d| *d = doc);
+                        // The overlay: the plots (and the preview's A/B) compare the fitted
+                        // lobes with the physical material they were fitted to.
+                        if let Some(p) = physical {
+                            self.view.physical_graph = Some(p);
+                            self.view.compare = crate::app::CompareMode::Physical;
+                        }
                         self.state.status = summary.clone();
                         self.fit.last = summary;
                     }
@@ -325,6 +338,7 @@ impl crate::app::EditorApp {
             }
         }
         let mut start = None;
+        let ab_physical = self.view.physical_graph.clone();
         if let Some((image, path)) = &mut self.fit.prompt {
             let mut close = false;
             egui::Window::new(if *image {
@@ -341,6 +355,16 @@ impl crate::app::EditorApp {
                     "Physical graph (its output a physical_hair with constant inputs)."
                 });
                 ui.add(egui::TextEdit::singleline(path).desired_width(420.0));
+                // The A/B compare's physical side is the natural source: one click uses it.
+                if let (false, Some(ab)) = (*image, &ab_physical) {
+                    if ui
+                        .button("Use the A/B physical side")
+                        .on_hover_text(ab.display().to_string())
+                        .clicked()
+                    {
+                        *path = ab.display().to_string();
+                    }
+                }
                 ui.horizontal(|ui| {
                     if ui.button("Fit").clicked() && !path.trim().is_empty() {
                         start = Some((*image, PathBuf::from(path.trim())));
