@@ -242,3 +242,96 @@ fn image_fit_recovers_an_unseen_look() {
     assert!(ratio < 0.5, "{report}");
     tress_ok(&["check", out.to_str().unwrap()]);
 }
+
+/// One error line, naming `place`; the pre-existing output left as it was.
+fn one_located_error(args: &[&str], place: &str, out: &std::path::Path) {
+    let err = tress_err(args);
+    let lines: Vec<&str> = err.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one error line for {args:?}: {err}");
+    assert!(
+        err.contains(place),
+        "{args:?}: `{err}` does not name {place}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out).unwrap(),
+        "keep",
+        "{args:?} touched the output"
+    );
+}
+
+#[test]
+fn every_bad_input_is_one_located_error_and_keeps_an_existing_output() {
+    let out = out_path("existing.json");
+    std::fs::write(&out, "keep").unwrap();
+    let o = out.to_str().unwrap();
+    let blonde = root().join("graphs/blonde.json");
+    let b = blonde.to_str().unwrap();
+    // Physical fit: an AFC graph, a missing file, a varying fiber, malformed JSON.
+    one_located_error(&["fit", "--physical", b, "-o", o], "blonde.json", &out);
+    one_located_error(
+        &["fit", "--physical", "no/such.json", "-o", o],
+        "no/such.json",
+        &out,
+    );
+    one_located_error(
+        &["fit", "--physical", b, "--multiple", "-o", o],
+        "blonde.json",
+        &out,
+    );
+    let varying = temp_file(
+        "varying_physical_2.json",
+        r#"{"format":"tress-material","version":1,"name":"v","nodes":[
+            {"id":"g","type":"strand_gradient","inputs":{}},
+            {"id":"fiber","type":"physical_hair","inputs":{"sigma_a":{"from":"g"}}}]}"#,
+    );
+    one_located_error(
+        &["fit", "--physical", varying.to_str().unwrap(), "-o", o],
+        "node 'fiber'",
+        &out,
+    );
+    let malformed = temp_file(
+        "malformed_physical.json",
+        "{\"format\": \"tress-material\",\n  oops}",
+    );
+    one_located_error(
+        &["fit", "--physical", malformed.to_str().unwrap(), "-o", o],
+        "malformed_physical.json:2:",
+        &out,
+    );
+    // Image fit: a missing target, a missing start graph, an infinite pixel, a PNG of
+    // another size.
+    let fit = |target: &str, graph: &str, size: &str, place: &str| {
+        one_located_error(
+            &[
+                "fit",
+                "--target",
+                target,
+                "--graph",
+                graph,
+                "--hair",
+                "ball",
+                "--strands",
+                "200",
+                "--samples",
+                "1",
+                "--size",
+                size,
+                "-o",
+                o,
+            ],
+            place,
+            &out,
+        )
+    };
+    fit("no/such.exr", b, "16x16", "no/such.exr");
+    let mut img = image::Rgb32FImage::new(16, 16);
+    img.put_pixel(7, 2, image::Rgb([0.0, f32::INFINITY, 0.0]));
+    let inf = out_path("inf.exr");
+    image::DynamicImage::ImageRgb32F(img).save(&inf).unwrap();
+    let inf = inf.to_str().unwrap();
+    fit(inf, "no/such_graph.json", "16x16", "no/such_graph.json");
+    fit(inf, b, "16x16", "(7, 2)");
+    let png = out_path("small.png");
+    image::RgbImage::new(20, 10).save(&png).unwrap();
+    fit(png.to_str().unwrap(), b, "16x16", "20x10");
+}
