@@ -1303,6 +1303,14 @@ enum Spread {
     UnitHeight,
     /// Zinke's unit-area `g`: the widened lobe keeps its energy, `g'` scaled by
     /// `β_X / sqrt(β_X² + σ_f²)` (the physical model, which must conserve energy).
+    ///
+    /// Both scattering terms are then halved, because the published forms count each lobe's
+    /// energy twice over the incident directions the renderer integrates: the back lobe is a
+    /// unit-area density in θ_h but is integrated over θ_i, and dθ_i = 2 dθ_h; the forward
+    /// lobes' N^G averages the forward half of the azimuths and is applied over all of them.
+    /// Measured: in a slab of parallel strands (the layered model's own geometry) the back and
+    /// forward parts were each 2.0× the path tracer's indirect light, in every channel and
+    /// image region alike (docs/GROUNDTRUTH.md).
     UnitArea,
 }
 
@@ -1336,13 +1344,19 @@ fn assemble(
         Spread::UnitHeight => Vec3A::ONE,
         Spread::UnitArea => reachable_mass(a.theta_o, center, inv_var).recip(),
     };
+    // The physical model counts each lobe's energy once over the incident directions the
+    // renderer integrates (see `Spread::UnitArea`); the published forms count it twice.
+    let measure = match spread {
+        Spread::UnitHeight => 1.0,
+        Spread::UnitArea => 0.5,
+    };
     if g.has_direct {
         // A unit-area Gaussian g(x, σ_b² ⊕ β_Back).
         let gb = gauss3(half_x2 * bf.direct_inv_var)
             * bf.direct_norm
             * reach(bf.back_center, bf.direct_inv_var);
         // δ d_b f_back^direct cos θ_i, f_back = C I 2 A_b g / (π cos² θ_d).
-        back += bf.back_weight * gb * (2.0 / PI * g.delta * d_b * k);
+        back += bf.back_weight * gb * (2.0 / PI * g.delta * d_b * k * measure);
     }
     if g.has_scatter {
         let sf2 = g.sigma_f2;
@@ -1351,7 +1365,7 @@ fn assemble(
             gauss3(half_x2 * inv_v) * (inv_v * (0.5 / PI)).sqrt() * reach(bf.back_center, inv_v);
         // (T_f − δ) d_f π d_b f_back^scatter cos θ_i: the π cancels f_back's 1/π.
         let through = g.through;
-        back += bf.back_weight * gb * through * (2.0 * d_f * d_b * k);
+        back += bf.back_weight * gb * through * (2.0 * d_f * d_b * k * measure);
         let mut sum = Vec3A::ZERO;
         for lobe in lobes {
             let d = a.theta_h - lobe.shift;
@@ -1368,7 +1382,7 @@ fn assemble(
             };
             sum += lobe.weight * height * gauss3(arg);
         }
-        forward = sum * bf.forward_weight * through * (d_f * k);
+        forward = sum * bf.forward_weight * through * (d_f * k * measure);
     }
     (back.into(), forward.into())
 }

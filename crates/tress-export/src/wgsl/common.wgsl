@@ -615,14 +615,15 @@ fn tress_scatter_lobe(a: TressPair, l: TressScatterLobe, sf2: vec3<f32>, unit_ar
     let widened = max(vec3<f32>(l.var_) + sf2, vec3<f32>(TRESS_MIN_VAR));
     var height = vec3<f32>(1.0);
     if unit_area {
-        height = sqrt(vec3<f32>(max(l.var_, TRESS_MIN_VAR)) / widened)
+        // × ½: the physical model counts a lobe's energy once over the incident directions.
+        height = 0.5 * sqrt(vec3<f32>(max(l.var_, TRESS_MIN_VAR)) / widened)
             / tress_reachable_mass(a.theta_o, vec3<f32>(l.shift), vec3<f32>(1.0) / widened);
     }
     return l.weight * height * tress_gauss3(h / widened);
 }
 
 // The back part of P (direct and through the hairs in front); `unit_area` for the physical
-// model's lobes (mass over the reachable θ_h).
+// model's lobes (mass over the reachable θ_h, halved: see docs/GROUNDTRUTH.md).
 fn tress_back_part(a: TressPair, bf: TressBackForward, g: TressGlobals, m: TressMultiple,
     unit_area: bool) -> vec3<f32> {
     let k = a.projection;
@@ -644,6 +645,10 @@ fn tress_back_part(a: TressPair, bf: TressBackForward, g: TressGlobals, m: Tress
             gb = gb / tress_reachable_mass(a.theta_o, bf.back_center, inv_v);
         }
         back = back + bf.back_weight * gb * g.through * (2.0 * m.d_f * m.d_b * k);
+    }
+    if unit_area {
+        // The physical model counts the lobe's energy once over the incident directions.
+        back = back * 0.5;
     }
     return back;
 }
