@@ -75,6 +75,33 @@ impl LightView {
         }
     }
 
+    /// One face of a cube of perspective views from `center` (faces 0..6: +x, −x, +y, −y,
+    /// +z, −z), a little wider than 90° so that neighbouring faces overlap.
+    fn cube_face(center: Vec3, face: usize, res: usize) -> LightView {
+        let axis = [
+            Vec3::X,
+            Vec3::NEG_X,
+            Vec3::Y,
+            Vec3::NEG_Y,
+            Vec3::Z,
+            Vec3::NEG_Z,
+        ][face % 6];
+        let helper = if axis.y.abs() < 0.9 { Vec3::Y } else { Vec3::X };
+        let right = axis.cross(helper).normalize();
+        let up = right.cross(axis);
+        let half_res = 0.5 * res as f32;
+        LightView {
+            eye: center,
+            right,
+            up,
+            fwd: axis,
+            scale: half_res / CUBE_FACE_TAN,
+            perspective: true,
+            half_res,
+            near: 1e-6,
+        }
+    }
+
     /// Texel coordinates, depth along the light's axis, and texels per scene unit there.
     #[inline]
     fn project(&self, p: Vec3) -> Option<(Vec2, f32, f32)> {
@@ -102,6 +129,44 @@ impl LightView {
             ))
         }
     }
+}
+
+/// Half-width of a cube face's view as a tangent (a little over 45°, so faces overlap).
+const CUBE_FACE_TAN: f32 = 1.08;
+
+/// The six perspective deep opacity maps, one per cube face, of hair seen from the head's
+/// center, out to `extent` from it (see [`radial_hair_count`]); `None` when `cancel` was
+/// raised meanwhile.
+pub(crate) fn radial_maps(
+    hair: &Hair,
+    center: Vec3,
+    extent: f32,
+    (res, layers): (usize, usize),
+    strand_stride: u32,
+    cancel: &AtomicBool,
+) -> Option<Vec<DeepOpacityMap>> {
+    (0..6)
+        .map(|f| {
+            let view = LightView::cube_face(center, f, res);
+            DeepOpacityMap::build_from(view, extent, hair, (res, layers), strand_stride, cancel)
+        })
+        .collect()
+}
+
+/// Hairs between the head and `p` along the line from the head's `center`, from the six
+/// [`radial_maps`] (no hair grows inside the head, so the count from the center is the count
+/// from the scalp): what the light the head reflects crosses to reach `p`.
+pub(crate) fn radial_hair_count(faces: &[DeepOpacityMap], center: Vec3, p: Vec3) -> f32 {
+    let d = p - center;
+    let a = d.abs();
+    let face = if a.x >= a.y && a.x >= a.z {
+        usize::from(d.x < 0.0)
+    } else if a.y >= a.z {
+        2 + usize::from(d.y < 0.0)
+    } else {
+        4 + usize::from(d.z < 0.0)
+    };
+    faces.get(face).map_or(0.0, |m| m.hair_count(p))
 }
 
 /// One light's deep opacity map.
@@ -142,8 +207,20 @@ impl DeepOpacityMap {
                 let dist = (center - view.eye).length();
                 (dist + radius) - view.near
             }
-        }
-        .max(1e-4);
+        };
+        Self::build_from(view, extent, hair, (res, layers), strand_stride, cancel)
+    }
+
+    /// As [`DeepOpacityMap::build`], seen through `view` with layers over `extent` of depth.
+    fn build_from(
+        view: LightView,
+        extent: f32,
+        hair: &Hair,
+        (res, layers): (usize, usize),
+        strand_stride: u32,
+        cancel: &AtomicBool,
+    ) -> Option<DeepOpacityMap> {
+        let extent = extent.max(1e-4);
         let texels = res * res;
         let nseg = hair.segment_count();
         let stride = strand_stride.max(1);

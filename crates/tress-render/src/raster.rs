@@ -3,7 +3,10 @@
 //! fragments composited front to back into the shading points of a tile (with their lights'
 //! shadow queries, everything that does not depend on the material).
 
-use crate::tile::{HeadLight, LightAt, PixelBase, Prepared, Quality, ShadePoint, TilePoints};
+use crate::tile::{
+    has_bounce, lights_per_point, HeadLight, LightAt, PixelBase, Prepared, Quality, ShadePoint,
+    TilePoints,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use tress_shading::num::fast_floor;
 
@@ -409,7 +412,8 @@ pub(crate) fn gather_tile(
     cancel: &AtomicBool,
 ) -> Option<TilePoints> {
     let npx = count.len();
-    let nl = p.scene.lights.len();
+    let nl = lights_per_point(p);
+    let bounce = has_bounce(p);
     // At most every kept fragment and each pixel's remainder is shaded; reserving that
     // saves the copies of a growing vector.
     let most = count.iter().map(|&c| c as usize).sum::<usize>() + npx;
@@ -419,6 +423,7 @@ pub(crate) fn gather_tile(
         points: Vec::with_capacity(most),
         lights: Vec::with_capacity(most * nl),
         head_lights: Vec::new(),
+        bounce: Vec::new(),
     };
     for i in 0..npx {
         // A tile takes milliseconds: a stale preview should not wait for it.
@@ -476,6 +481,9 @@ pub(crate) fn gather_tile(
                             n,
                         });
                     }
+                    if let (true, Some(e)) = (bounce, &p.scene.head) {
+                        bounce_light(p, e, pos, &frame, &mut tp);
+                    }
                     tp.points.push(ShadePoint {
                         ctx: ShadingContext {
                             strand,
@@ -499,6 +507,47 @@ pub(crate) fn gather_tile(
     }
     debug_assert_eq!(tp.lights.len(), tp.points.len() * nl);
     Some(tp)
+}
+
+/// The light the head reflects onto the hair point at `pos`: one more light, from the head's
+/// center, appended to `tp.lights`, and the head's lights at the point below (where the line
+/// from the center meets the head) to `tp.bounce`, which the material's hair shadow turns
+/// into the head's radiance there when the tile is shaded.
+///
+/// The head is a diffuse surface of albedo ρ (`head.color`). Its radiance at the point below,
+/// `L = ρ/π Σ_l E_l cos θ_l T_l` (each light shadowed by the hair over it, as the head's own
+/// pixels are), seen from `pos` fills about the solid angle of a sphere through that point:
+/// the irradiance it gives is `π L (r_head / r)²`, with r the distance from the center (the
+/// head's radius along that line over the point's). That light reaches the point through the
+/// hairs between, counted along the line from the center by the radial maps.
+fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3], tp: &mut TilePoints) {
+    let nl = p.scene.lights.len();
+    let d = pos - e.center;
+    let q = (d / e.radii).length();
+    if !(q > 1.0) || !q.is_finite() {
+        // Inside the head (or at its center): no line out to the point.
+        tp.lights.push(LightAt {
+            wi_fiber: Vec3::X,
+            irradiance: Rgb::ZERO,
+            n: 0.0,
+        });
+        tp.bounce.extend(std::iter::repeat_n(
+            HeadLight {
+                radiance: Rgb::ZERO,
+                n: 0.0,
+            },
+            nl,
+        ));
+        return;
+    }
+    let below = e.center + d / q;
+    head_lights(p, e, below, 1.0, &mut tp.bounce);
+    let n = crate::dom::radial_hair_count(&p.doms[nl..nl + 6], e.center, pos);
+    tp.lights.push(LightAt {
+        wi_fiber: to_frame(frame, -d / d.length()),
+        irradiance: Rgb::splat(std::f32::consts::PI / (q * q)),
+        n,
+    });
 }
 
 /// Per light, the unshadowed Lambertian radiance of the head at `pos` times `weight` and the

@@ -1,7 +1,10 @@
 //! The shading bridge: a tile's shading points through the compiled material and
 //! `tress_shading::material::Shader` into pixel values.
 
-use crate::tile::{HeadLight, LightAt, PixelOut, TileOut, TilePoints, NO_HEAD};
+use crate::tile::{
+    has_bounce, lights_per_point, HeadLight, LightAt, PixelOut, Prepared, TileOut, TilePoints,
+    NO_HEAD,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
@@ -21,6 +24,9 @@ pub(crate) struct Shading<'a> {
     /// How the hair shadows the head: the material's (at the default shading context, for a
     /// varying one).
     pub(crate) head_shadow: SurfaceShadow,
+    /// Whether the light the head reflects lights the hair: only with multiple scattering
+    /// (it is light that has scattered once already, off the head).
+    pub(crate) head_bounce: bool,
 }
 
 impl<'a> Shading<'a> {
@@ -34,10 +40,12 @@ impl<'a> Shading<'a> {
         } else {
             None
         };
-        let head_shadow = match &constant {
-            Some(s) => s.surface_shadow(),
-            None => Shader::new(&material.material_at(&ShadingContext::default()), cache)
-                .surface_shadow(),
+        let (head_shadow, head_bounce) = match &constant {
+            Some(s) => (s.surface_shadow(), s.has_multiple()),
+            None => {
+                let s = Shader::new(&material.material_at(&ShadingContext::default()), cache);
+                (s.surface_shadow(), s.has_multiple())
+            }
         };
         ph.mark("shader prep");
         Shading {
@@ -45,6 +53,7 @@ impl<'a> Shading<'a> {
             constant,
             cache,
             head_shadow,
+            head_bounce,
         }
     }
 
@@ -98,10 +107,13 @@ impl<'a> Shading<'a> {
 #[inline(never)]
 pub(crate) fn shade_points(
     shading: &Shading,
-    nl: usize,
+    p: &Prepared,
     tp: &TilePoints,
     cancel: &AtomicBool,
 ) -> Option<TileOut> {
+    let nl = p.scene.lights.len();
+    let stride = lights_per_point(p);
+    let bounce = has_bounce(p);
     let mut pixels: Vec<PixelOut> = tp
         .base
         .iter()
@@ -118,6 +130,7 @@ pub(crate) fn shade_points(
         })
         .collect();
     let mut scratch = shading.scratch();
+    let mut lights: Vec<LightAt> = Vec::with_capacity(stride);
     let mut start = 0usize;
     for (i, (out, &end)) in pixels.iter_mut().zip(&tp.ends).enumerate() {
         if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
@@ -126,14 +139,19 @@ pub(crate) fn shade_points(
         let end = end as usize;
         for j in start..end {
             let pt = &tp.points[j];
-            let s = shading.shade(
-                &mut scratch,
-                &pt.ctx,
-                pt.wo_fiber,
-                pt.h,
-                pt.h_half,
-                &tp.lights[j * nl..(j + 1) * nl],
-            );
+            lights.clear();
+            lights.extend_from_slice(&tp.lights[j * stride..(j + 1) * stride]);
+            if bounce {
+                // The head's radiance below the point, with the material's hair shadow.
+                let l = &mut lights[nl];
+                l.irradiance = if shading.head_bounce {
+                    l.irradiance
+                        * shade_head(&shading.head_shadow, &tp.bounce[j * nl..(j + 1) * nl])
+                } else {
+                    Rgb::ZERO
+                };
+            }
+            let s = shading.shade(&mut scratch, &pt.ctx, pt.wo_fiber, pt.h, pt.h_half, &lights);
             let w = pt.weight;
             out.lobes.r += s.r * w;
             out.lobes.tt += s.tt * w;

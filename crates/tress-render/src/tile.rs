@@ -120,6 +120,20 @@ pub(crate) struct TilePoints {
     pub(crate) lights: Vec<LightAt>,
     /// One entry per light for each pixel that shows the head.
     pub(crate) head_lights: Vec<HeadLight>,
+    /// With a head ([`has_bounce`]): per point, one entry per light for the head point below
+    /// it, whose reflected light reaches the point (the last of its `lights`).
+    pub(crate) bounce: Vec<HeadLight>,
+}
+
+/// Whether the hair is lit by the light the head reflects: a head, and the maps that count
+/// the hairs between it and each point (built with the lights' maps).
+pub(crate) fn has_bounce(p: &Prepared) -> bool {
+    p.scene.head.is_some() && p.doms.len() >= p.scene.lights.len() + 6
+}
+
+/// Entries of `TilePoints::lights` per point: the lights, and the head's reflected light.
+pub(crate) fn lights_per_point(p: &Prepared) -> usize {
+    p.scene.lights.len() + usize::from(has_bounce(p))
 }
 
 impl TilePoints {
@@ -128,6 +142,7 @@ impl TilePoints {
         self.points.shrink_to_fit();
         self.lights.shrink_to_fit();
         self.head_lights.shrink_to_fit();
+        self.bounce.shrink_to_fit();
     }
 
     pub(crate) fn bytes(&self) -> usize {
@@ -135,6 +150,6 @@ impl TilePoints {
             + self.ends.len() * 4
             + self.points.len() * std::mem::size_of::<ShadePoint>()
             + self.lights.len() * std::mem::size_of::<LightAt>()
-            + self.head_lights.len() * std::mem::size_of::<HeadLight>()
+            + (self.head_lights.len() + self.bounce.len()) * std::mem::size_of::<HeadLight>()
     }
 }

@@ -84,6 +84,32 @@ pub(crate) fn build_doms(
         );
         ph.mark("shadow map");
     }
+    // The light the head reflects onto the hair crosses the hairs between them: six more
+    // maps, seen from the head's center, after the lights' (see `raster::bounce_light`).
+    if let (Some(head), false) = (&scene.head, set.points.is_empty()) {
+        let far = (0..8)
+            .map(|k| {
+                let corner = Vec3::new(
+                    if k & 1 == 0 { lo.x } else { hi.x },
+                    if k & 2 == 0 { lo.y } else { hi.y },
+                    if k & 4 == 0 { lo.z } else { hi.z },
+                );
+                (corner - head.center).length()
+            })
+            .fold(0.0f32, f32::max);
+        let res = (q.dom_res / 2).max(32);
+        let faces = crate::dom::radial_maps(
+            hair,
+            head.center,
+            far,
+            (res, q.dom_layers),
+            strand_stride,
+            cancel,
+        )
+        .ok_or(RenderError::Cancelled)?;
+        doms.extend(faces);
+        ph.mark("radial maps");
+    }
     Ok(doms)
 }
 
@@ -263,7 +289,7 @@ pub(crate) fn render_view(
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
             let points = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q, cancel)?;
-            let out = shade_points(shading, p.scene.lights.len(), &points, cancel)?;
+            let out = shade_points(shading, p, &points, cancel)?;
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / nrender as f32,
@@ -337,7 +363,7 @@ pub(crate) fn shade_view(
     let shaded: Vec<Option<TileOut>> = order
         .par_iter()
         .with_max_len(1)
-        .map(|&t| shade_points(shading, p.scene.lights.len(), &v.tiles[t], cancel))
+        .map(|&t| shade_points(shading, p, &v.tiles[t], cancel))
         .collect();
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
