@@ -174,10 +174,12 @@ pub fn memory_estimate(
     // A map texel per layer: the kept float map, and during its build up to eight workers'
     // private integer maps.
     let texels = (q.dom_res * q.dom_res * q.dom_layers) as u64;
-    let doms = lights as u64 * texels * 4 + threads.min(8) * texels * 4;
+    // With a head, six more at half the resolution (the maps from its center).
+    let doms = (lights as u64 * texels + 6 * texels / 4) * 4 + threads.min(8) * texels * 4;
     // A tile in flight: K fragments per pixel while compositing, then its shading points
-    // (about 64 bytes and 32 per light each).
-    let tile = 32 * 32 * q.k as u64 * (28 + 64 + 32 * lights as u64);
+    // (about 64 bytes and 32 per light each, one light more and 8 bytes per light for the
+    // light a head reflects).
+    let tile = 32 * 32 * q.k as u64 * (28 + 64 + 32 * (lights as u64 + 1) + 8 * lights as u64);
     let pixels = u64::from(settings.width) * u64::from(settings.height);
     // Eight color AOVs and two scalar ones, the tiles' pixels they are assembled from, and
     // the EXR writer's channel copies.

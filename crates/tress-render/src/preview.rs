@@ -5,7 +5,7 @@ use crate::aovs::Aovs;
 use crate::error::RenderError;
 use crate::frame::{check_inputs, with_threads};
 use crate::settings::RenderSettings;
-use crate::view::{build_doms, render_view, shade_view, ViewPoints, ViewRequest};
+use crate::view::{build_doms, build_radial, render_view, shade_view, ViewPoints, ViewRequest};
 
 use crate::shade::{table_cache, Shading};
 use crate::tile::{Prepared, Quality};
@@ -199,6 +199,9 @@ pub(crate) struct CachedShadows {
     pub(crate) head: Option<Ellipsoid>,
     pub(crate) hair: crate::geom::HairPrep,
     pub(crate) doms: Vec<(DomKey, Vec<crate::dom::DeepOpacityMap>)>,
+    /// Per level, the maps from the head's center (they depend on the strands and the head,
+    /// so a light change keeps them).
+    pub(crate) radial: Vec<(DomKey, Vec<crate::dom::DeepOpacityMap>)>,
 }
 
 impl CachedShadows {
@@ -230,7 +233,10 @@ impl PreviewSession {
             c.matches(scene, hair)
                 && Level::ladder(settings, scene.lights.len(), self.light_ladder)
                     .iter()
-                    .all(|l| c.doms.iter().any(|(k, _)| *k == l.dom_key()))
+                    .all(|l| {
+                        c.doms.iter().any(|(k, _)| *k == l.dom_key())
+                            && c.radial.iter().any(|(k, _)| *k == l.dom_key())
+                    })
         })
     }
 
@@ -278,6 +284,9 @@ impl PreviewSession {
                 // New lights on the same strands (a light change) keep the hair preparation.
                 Some(c) if c.same_hair(hair) => {
                     c.lights = scene.lights.clone();
+                    if c.head != scene.head {
+                        c.radial.clear();
+                    }
                     c.head = scene.head;
                     c.doms.clear();
                     views.clear();
@@ -299,6 +308,7 @@ impl PreviewSession {
                         head: scene.head,
                         hair: prep,
                         doms: Vec::new(),
+                        radial: Vec::new(),
                     });
                 }
             }
@@ -307,6 +317,8 @@ impl PreviewSession {
             };
             // Maps and views of levels this ladder does not have, or of another camera, go.
             c.doms
+                .retain(|(k, _)| levels.iter().any(|l| l.dom_key() == *k));
+            c.radial
                 .retain(|(k, _)| levels.iter().any(|l| l.dom_key() == *k));
             views.retain(|v| v.camera == scene.camera && levels.iter().any(|l| l.size == v.level));
             let shading = Shading::new(material, table_cache());
@@ -321,7 +333,19 @@ impl PreviewSession {
                     let doms = build_doms(scene, &h, &level.quality, level.shadow_stride, cancel)?;
                     c.doms.push((key, doms));
                 }
-                let Some((_, doms)) = c.doms.iter().find(|(k, _)| *k == key) else {
+                if !c.radial.iter().any(|(k, _)| *k == key) {
+                    let h = crate::geom::Hair {
+                        set: hair,
+                        prep: &c.hair,
+                    };
+                    let radial =
+                        build_radial(scene, &h, &level.quality, level.shadow_stride, cancel)?;
+                    c.radial.push((key, radial));
+                }
+                let (Some((_, doms)), Some((_, radial))) = (
+                    c.doms.iter().find(|(k, _)| *k == key),
+                    c.radial.iter().find(|(k, _)| *k == key),
+                ) else {
                     return Err(RenderError::Cancelled);
                 };
                 let p = Prepared {
@@ -330,6 +354,7 @@ impl PreviewSession {
                         prep: &c.hair,
                     },
                     doms,
+                    radial,
                     scene,
                 };
                 let (w, h, s) = level.size;

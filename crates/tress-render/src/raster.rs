@@ -542,7 +542,7 @@ fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3], tp: &
     }
     let below = e.center + d / q;
     head_lights(p, e, below, 1.0, &mut tp.bounce);
-    let n = crate::dom::radial_hair_count(&p.doms[nl..nl + 6], e.center, pos);
+    let n = crate::dom::radial_hair_count(p.radial, e.center, pos);
     tp.lights.push(LightAt {
         wi_fiber: to_frame(frame, -d / d.length()),
         irradiance: Rgb::splat(std::f32::consts::PI / (q * q)),

@@ -37,6 +37,8 @@ impl Quality {
 pub(crate) struct Prepared<'a> {
     pub hair: Hair<'a>,
     pub doms: &'a [DeepOpacityMap],
+    /// The six maps from the head's center (empty without a head).
+    pub radial: &'a [DeepOpacityMap],
     pub scene: &'a Scene,
 }
 
@@ -126,9 +128,9 @@ pub(crate) struct TilePoints {
 }
 
 /// Whether the hair is lit by the light the head reflects: a head, and the maps that count
-/// the hairs between it and each point (built with the lights' maps).
+/// the hairs between it and each point.
 pub(crate) fn has_bounce(p: &Prepared) -> bool {
-    p.scene.head.is_some() && p.doms.len() >= p.scene.lights.len() + 6
+    p.scene.head.is_some() && p.radial.len() == 6
 }
 
 /// Entries of `TilePoints::lights` per point: the lights, and the head's reflected light.

@@ -25,6 +25,8 @@ use crate::scene::{sane_bounds, Scene};
 pub(crate) struct Shadows {
     pub hair: HairPrep,
     pub doms: Vec<DeepOpacityMap>,
+    /// The maps from the head's center ([`build_radial`]; empty without a head).
+    pub radial: Vec<DeepOpacityMap>,
 }
 
 impl Shadows {
@@ -39,8 +41,14 @@ impl Shadows {
         let mut ph = crate::timing::Phases::start();
         let prep = HairPrep::new(set);
         ph.mark("hair prep");
-        let doms = build_doms(scene, &Hair { set, prep: &prep }, q, 1, cancel)?;
-        Ok(Shadows { hair: prep, doms })
+        let hair = Hair { set, prep: &prep };
+        let doms = build_doms(scene, &hair, q, 1, cancel)?;
+        let radial = build_radial(scene, &hair, q, 1, cancel)?;
+        Ok(Shadows {
+            hair: prep,
+            doms,
+            radial,
+        })
     }
 }
 
@@ -84,33 +92,48 @@ pub(crate) fn build_doms(
         );
         ph.mark("shadow map");
     }
-    // The light the head reflects onto the hair crosses the hairs between them: six more
-    // maps, seen from the head's center, after the lights' (see `raster::bounce_light`).
-    if let (Some(head), false) = (&scene.head, set.points.is_empty()) {
-        let far = (0..8)
-            .map(|k| {
-                let corner = Vec3::new(
-                    if k & 1 == 0 { lo.x } else { hi.x },
-                    if k & 2 == 0 { lo.y } else { hi.y },
-                    if k & 4 == 0 { lo.z } else { hi.z },
-                );
-                (corner - head.center).length()
-            })
-            .fold(0.0f32, f32::max);
-        let res = (q.dom_res / 2).max(32);
-        let faces = crate::dom::radial_maps(
-            hair,
-            head.center,
-            far,
-            (res, q.dom_layers),
-            strand_stride,
-            cancel,
-        )
-        .ok_or(RenderError::Cancelled)?;
-        doms.extend(faces);
-        ph.mark("radial maps");
-    }
     Ok(doms)
+}
+
+/// With a head and strands, the six maps from the head's center that count the hairs between
+/// the head and each point ([`crate::dom::radial_maps`], at half `q`'s resolution): the light
+/// the head reflects onto the hair crosses them. Empty otherwise. They depend on the strands
+/// and the head only, not on the lights.
+pub(crate) fn build_radial(
+    scene: &Scene,
+    hair: &Hair,
+    q: &Quality,
+    strand_stride: u32,
+    cancel: &AtomicBool,
+) -> Result<Vec<DeepOpacityMap>, RenderError> {
+    let set = hair.set;
+    let Some(head) = (!set.points.is_empty()).then_some(scene.head).flatten() else {
+        return Ok(Vec::new());
+    };
+    let mut ph = crate::timing::Phases::start();
+    let (lo, hi) = sane_bounds(set.bounds());
+    let far = (0..8)
+        .map(|k| {
+            let corner = Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            (corner - head.center).length()
+        })
+        .fold(0.0f32, f32::max);
+    let res = (q.dom_res / 2).max(32);
+    let faces = crate::dom::radial_maps(
+        hair,
+        head.center,
+        far,
+        (res, q.dom_layers),
+        strand_stride,
+        cancel,
+    )
+    .ok_or(RenderError::Cancelled)?;
+    ph.mark("radial maps");
+    Ok(faces)
 }
 
 /// The shading inputs of a whole view ([`TilePoints`] per tile): what [`shade_view`] needs to
@@ -414,6 +437,7 @@ pub(crate) fn render_full(
             prep: &shadows.hair,
         },
         doms: &shadows.doms,
+        radial: &shadows.radial,
         scene,
     };
     progress(0.15);
