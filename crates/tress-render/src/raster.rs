@@ -524,7 +524,7 @@ fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3], tp: &
     let nl = p.scene.lights.len();
     let d = pos - e.center;
     let q = (d / e.radii).length();
-    if !(q > 1.0) || !q.is_finite() {
+    if q.is_nan() || q <= 1.0 || q.is_infinite() {
         // Inside the head (or at its center): no line out to the point.
         tp.lights.push(LightAt {
             wi_fiber: Vec3::X,

@@ -101,6 +101,52 @@ fn with_input(text: &str, node: &str, input: &str, value: serde_json::Value) -> 
     doc.to_string()
 }
 
+/// The hair's own light per pixel (every lobe AOV, not the head or the background).
+fn hair_light(a: &Aovs) -> Vec<Vec3> {
+    (0..a.beauty.len())
+        .map(|i| a.r[i] + a.tt[i] + a.trt[i] + a.glint[i] + a.back[i] + a.forward[i])
+        .collect()
+}
+
+#[test]
+fn the_head_reflects_light_onto_the_hair_with_multiple_scattering_only() {
+    let (hair, head) = small_groom(3000);
+    let mut s = scene(&hair, head);
+    let text = std::fs::read_to_string(graphs_dir().join("blonde.json")).unwrap();
+    let dual = compile_text(&text);
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let out = doc["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .find(|n| n["id"] == "out")
+        .unwrap();
+    out["inputs"].as_object_mut().unwrap().remove("multiple");
+    let single = compile_text(&doc.to_string());
+    let total = |v: &[Vec3]| v.iter().map(|c| lum(*c)).sum::<f32>();
+    let mut lit = |color: f32, m: &tress_graph::CompiledMaterial| {
+        s.head_color = Vec3::splat(color);
+        hair_light(&render_with(&s, &hair, m, 96, 2, 0))
+    };
+    let (black, grey, white) = (lit(0.0, &dual), lit(0.5, &dual), lit(1.0, &dual));
+    // A brighter head gives the hair more light, in proportion (the head's radiance is linear
+    // in its albedo), and never less anywhere.
+    let (b, g, w) = (total(&black), total(&grey), total(&white));
+    assert!(g > 1.01 * b, "a grey head adds {} to {b}", g - b);
+    assert!(
+        ((w - g) - (g - b)).abs() <= 0.02 * (g - b),
+        "not linear in the albedo: {b} {g} {w}"
+    );
+    for (i, (x, y)) in black.iter().zip(&grey).enumerate() {
+        assert!(
+            (*y - *x).min_element() >= -1e-5 * (1.0 + x.max_element()),
+            "pixel {i} darker with a brighter head"
+        );
+    }
+    // Single scattering sees only the lights: the head's albedo changes nothing in the hair.
+    assert_eq!(lit(0.0, &single), lit(1.0, &single));
+}
+
 #[test]
 fn back_intensity_changes_only_the_back_aov() {
     let (hair, head) = small_groom(3000);

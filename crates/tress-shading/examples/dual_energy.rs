@@ -1,4 +1,6 @@
-//! Energy of the physical dual-scattering terms: ∫ P dω_i over the sphere for fixed ω_o.
+//! Energy of the physical dual-scattering terms, ∫ P dω_i over the sphere for fixed ω_o, beside
+//! the single-scattering albedo and the dual terms A_b, ā_f, ā_b: `cargo run --release -p
+//! tress-shading --example dual_energy -- EUMELANIN HAIRS_IN_FRONT`.
 use glam::Vec3;
 use tress_shading::dual::{MultipleParams, PhysicalDual};
 use tress_shading::physical::{sigma_a_from_concentration, PhysicalParams};
