@@ -29,6 +29,10 @@ pub(crate) struct LightView {
     perspective: bool,
     half_res: f32,
     near: f32,
+    /// A cube face sees only part of the hair: segments that leave its (slightly widened)
+    /// frustum are skipped, since they project too long to walk and a neighbouring face
+    /// counts them.
+    clip: bool,
 }
 
 impl LightView {
@@ -53,6 +57,7 @@ impl LightView {
                     perspective: false,
                     half_res,
                     near: 0.0,
+                    clip: false,
                 }
             }
             LightKind::Point { position } | LightKind::Spot { position, .. } => {
@@ -70,6 +75,7 @@ impl LightView {
                     perspective: true,
                     half_res,
                     near: (dist - radius).max(1e-3 * radius),
+                    clip: false,
                 }
             }
         }
@@ -99,6 +105,7 @@ impl LightView {
             perspective: true,
             half_res,
             near: 1e-6,
+            clip: true,
         }
     }
 
@@ -566,6 +573,13 @@ fn walk_segment(
     let (Some(a), Some(b)) = (view.project(p0), view.project(p1)) else {
         return;
     };
+    if view.clip {
+        let res = 2.0 * view.half_res;
+        let outside = |uv: Vec2| uv.x < -1.0 || uv.y < -1.0 || uv.x > res + 1.0 || uv.y > res + 1.0;
+        if outside(a.0) || outside(b.0) {
+            return;
+        }
+    }
     let len = (b.0 - a.0).length();
     let steps = ((len / step).ceil() as usize).clamp(1, 4096);
     let piece = len / steps as f32;

@@ -12,8 +12,8 @@ use glam::Vec3;
 use tress_shading::Rgb;
 
 use crate::ext::{
-    CompiledMaterial, MaterialScratch, ShadeSample, Shader, ShadingContext, SurfaceShadow,
-    TableCache,
+    CompiledMaterial, ForwardScatter, MaterialScratch, ShadeSample, Shader, ShadingContext,
+    SurfaceShadow, TableCache,
 };
 
 /// Shading of one fragment's lights, the bridge to the material.
@@ -73,6 +73,7 @@ impl<'a> Shading<'a> {
         h: f32,
         h_half: f32,
         lights: &[LightAt],
+        bounce: Option<&LightAt>,
     ) -> ShadeSample {
         let owned;
         let shader = match &self.constant {
@@ -95,6 +96,19 @@ impl<'a> Shading<'a> {
             out.tt += s.tt * e;
             out.trt += s.trt * e;
             out.glint += s.glint * e;
+            out.back += s.back * e;
+            out.forward += s.forward * e;
+        }
+        if let Some(l) = bounce.filter(|l| l.irradiance.max_element() > 0.0) {
+            // The head is a wide diffuse source, not a point: all its light reaching the
+            // point counts as scattered light (with the spread of the hairs between), shaded
+            // by the back and forward scattering terms, not by the point-light lobes (which
+            // would draw a highlight of the head's center).
+            let theta_i = l.wi_fiber.x.clamp(-1.0, 1.0).asin();
+            let fs = shader.forward_from_expected_count(theta_i, l.n);
+            let fs = ForwardScatter { delta: 0.0, ..fs };
+            let s = shader.eval(wo_fiber, l.wi_fiber, ctx.strand, h, &fs);
+            let e = l.irradiance;
             out.back += s.back * e;
             out.forward += s.forward * e;
         }
@@ -130,7 +144,6 @@ pub(crate) fn shade_points(
         })
         .collect();
     let mut scratch = shading.scratch();
-    let mut lights: Vec<LightAt> = Vec::with_capacity(stride);
     let mut start = 0usize;
     for (i, (out, &end)) in pixels.iter_mut().zip(&tp.ends).enumerate() {
         if i % 64 == 0 && cancel.load(Ordering::Relaxed) {
@@ -139,19 +152,25 @@ pub(crate) fn shade_points(
         let end = end as usize;
         for j in start..end {
             let pt = &tp.points[j];
-            lights.clear();
-            lights.extend_from_slice(&tp.lights[j * stride..(j + 1) * stride]);
-            if bounce {
-                // The head's radiance below the point, with the material's hair shadow.
-                let l = &mut lights[nl];
-                l.irradiance = if shading.head_bounce {
-                    l.irradiance
-                        * shade_head(&shading.head_shadow, &tp.bounce[j * nl..(j + 1) * nl])
-                } else {
-                    Rgb::ZERO
-                };
-            }
-            let s = shading.shade(&mut scratch, &pt.ctx, pt.wo_fiber, pt.h, pt.h_half, &lights);
+            let here = &tp.lights[j * stride..(j + 1) * stride];
+            // The head's radiance below the point, with the material's hair shadow.
+            let head_light = (bounce && shading.head_bounce).then(|| {
+                let l = here[nl];
+                LightAt {
+                    irradiance: l.irradiance
+                        * shade_head(&shading.head_shadow, &tp.bounce[j * nl..(j + 1) * nl]),
+                    ..l
+                }
+            });
+            let s = shading.shade(
+                &mut scratch,
+                &pt.ctx,
+                pt.wo_fiber,
+                pt.h,
+                pt.h_half,
+                &here[..nl],
+                head_light.as_ref(),
+            );
             let w = pt.weight;
             out.lobes.r += s.r * w;
             out.lobes.tt += s.tt * w;

@@ -95,8 +95,12 @@ pub(crate) fn build_doms(
     Ok(doms)
 }
 
+/// One strand in this many is splatted into the maps from the head's center (counted that
+/// many times).
+const RADIAL_STRAND_STRIDE: u32 = 4;
+
 /// With a head and strands, the six maps from the head's center that count the hairs between
-/// the head and each point ([`crate::dom::radial_maps`], at half `q`'s resolution): the light
+/// the head and each point ([`crate::dom::radial_maps`], at a quarter of `q`'s resolution): the light
 /// the head reflects onto the hair crosses them. Empty otherwise. They depend on the strands
 /// and the head only, not on the lights.
 pub(crate) fn build_radial(
@@ -122,13 +126,15 @@ pub(crate) fn build_radial(
             (corner - head.center).length()
         })
         .fold(0.0f32, f32::max);
-    let res = (q.dom_res / 2).max(32);
+    // The head's light varies slowly over the hair: a quarter of the lights' resolution and
+    // one strand in four (each counted four times) are enough for it.
+    let res = (q.dom_res / 4).max(24);
     let faces = crate::dom::radial_maps(
         hair,
         head.center,
         far,
         (res, q.dom_layers),
-        strand_stride,
+        strand_stride.saturating_mul(RADIAL_STRAND_STRIDE),
         cancel,
     )
     .ok_or(RenderError::Cancelled)?;
