@@ -70,8 +70,7 @@ impl<'a> Shading<'a> {
         scratch: &mut MaterialScratch,
         ctx: &ShadingContext,
         wo_fiber: Vec3,
-        h: f32,
-        h_half: f32,
+        (h, h_half): (f32, f32),
         lights: &[LightAt],
         bounce: Option<&LightAt>,
     ) -> ShadeSample {
@@ -166,8 +165,7 @@ pub(crate) fn shade_points(
                 &mut scratch,
                 &pt.ctx,
                 pt.wo_fiber,
-                pt.h,
-                pt.h_half,
+                (pt.h, pt.h_half),
                 &here[..nl],
                 head_light.as_ref(),
             );
