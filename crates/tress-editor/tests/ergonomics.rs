@@ -9,35 +9,12 @@ use egui::{Event, Key, Modifiers, OutputCommand};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use tress_editor::plots::PlotSlot;
-use tress_editor::{AppOptions, EditorApp, EditorState};
+use tress_editor::{EditorApp, EditorState};
 use tress_graph::registry::PortType;
 use tress_graph::InputValue;
 
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tress-editor-ergo-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn quiet_opts(tag: &str) -> AppOptions {
-    AppOptions {
-        preview: false,
-        plots: false,
-        config_dir: Some(tmpdir(tag)),
-        screenshot: None,
-        autosave_every_s: 1e9,
-        offer_recovery: false,
-    }
-}
-
-fn harness(app: EditorApp) -> Harness<'static, EditorApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
-    h.run_steps(3);
-    h
-}
+mod common;
+use common::{harness, quiet_opts, tmpdir};
 
 /// The text the app last put on the system clipboard, from this step's output.
 fn copied_text(h: &Harness<'_, EditorApp>) -> Option<String> {

@@ -1,45 +1,15 @@
 //! The Fit menu driven through its widgets (egui_kittest): Fit to physical from the A/B
 //! physical side, and Fit to image stopped part way; each applied as one undoable edit.
 
-use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use tress_editor::app::CompareMode;
-use tress_editor::{AppOptions, EditorApp, EditorState};
+use tress_editor::{EditorApp, EditorState};
 
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tress-editor-fit-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn quiet_opts(tag: &str) -> AppOptions {
-    AppOptions {
-        preview: false,
-        plots: false,
-        config_dir: Some(tmpdir(tag)),
-        screenshot: None,
-        autosave_every_s: 1e9,
-        offer_recovery: false,
-    }
-}
-
-fn harness(app: EditorApp) -> Harness<'static, EditorApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
-    h.run_steps(3);
-    h
-}
+mod common;
+use common::{harness, quiet_opts, repo, tmpdir};
 
 /// The constant inputs of the lobe nodes, as JSON text (what a fit replaces).
 fn lobes(app: &EditorApp) -> String {

@@ -7,8 +7,11 @@ use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use serde_json::json;
 use tress_editor::app::Dialog;
-use tress_editor::{AppOptions, EditorApp, EditorState};
+use tress_editor::{EditorApp, EditorState};
 use tress_graph::InputValue;
+
+mod common;
+use common::{harness, quiet_opts, tmpdir};
 
 /// A test file by its path relative to the crate (cargo runs tests there), for snapshots: the
 /// absolute checkout path must not appear in an image.
@@ -20,32 +23,6 @@ fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data")
         .join(name)
-}
-
-fn tmpdir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("tress-editor-ui-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn quiet_opts(tag: &str) -> AppOptions {
-    AppOptions {
-        preview: false,
-        plots: false,
-        config_dir: Some(tmpdir(tag)),
-        screenshot: None,
-        autosave_every_s: 1e9,
-        offer_recovery: false,
-    }
-}
-
-fn harness(app: EditorApp) -> Harness<'static, EditorApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
-    h.run_steps(3);
-    h
 }
 
 fn float(app: &EditorApp, node: &str, input: &str) -> Option<f64> {
