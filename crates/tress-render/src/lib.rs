@@ -19,6 +19,7 @@ mod error;
 mod ext;
 mod frame;
 mod geom;
+mod headmap;
 pub mod limits;
 mod output;
 mod preview;

@@ -99,6 +99,9 @@ pub(crate) struct KeptView {
     pub(crate) stride: u32,
     /// The shadow maps its hair counts came from.
     pub(crate) shadows: DomKey,
+    /// Whether its lights are the cached shadows' lights (a light change leaves the view's
+    /// fragments valid and its lights stale: it is relit, not rasterized again).
+    pub(crate) lit: bool,
     pub(crate) points: ViewPoints,
 }
 
@@ -285,11 +288,15 @@ impl PreviewSession {
                 Some(c) if c.same_hair(hair) => {
                     c.lights = scene.lights.clone();
                     if c.head != scene.head {
+                        // The head hides hair: the views' fragments change with it.
                         c.radial.clear();
+                        views.clear();
                     }
                     c.head = scene.head;
                     c.doms.clear();
-                    views.clear();
+                    for v in views.iter_mut() {
+                        v.lit = false;
+                    }
                 }
                 _ => {
                     *cached = None;
@@ -355,17 +362,40 @@ impl PreviewSession {
                     },
                     doms,
                     radial,
+                    head_map: None,
                     scene,
                 };
+                let head_map = (!radial.is_empty())
+                    .then(|| crate::headmap::HeadMap::build(&p))
+                    .flatten();
+                let p = Prepared {
+                    head_map: head_map.as_ref(),
+                    ..p
+                };
                 let (w, h, s) = level.size;
-                let kept = views.iter().find(|v| {
+                let kept = views.iter().position(|v| {
                     v.level == level.size
                         && v.k == level.quality.k
                         && v.stride == level.stride
                         && v.shadows == key
                 });
                 let img = match kept {
-                    Some(v) => shade_view(&p, &shading, &v.points, cancel)?,
+                    Some(i) => {
+                        let relight = !views[i].lit;
+                        match shade_view(&p, &shading, &mut views[i].points, relight, cancel) {
+                            Ok(img) => {
+                                views[i].lit = true;
+                                img
+                            }
+                            Err(e) => {
+                                if relight {
+                                    // Part relit: neither the old lights' nor the new.
+                                    views.swap_remove(i);
+                                }
+                                return Err(e);
+                            }
+                        }
+                    }
                     None => {
                         let req = ViewRequest {
                             width: w,
@@ -388,6 +418,7 @@ impl PreviewSession {
                                     k: level.quality.k,
                                     stride: level.stride,
                                     shadows: key,
+                                    lit: true,
                                     points,
                                 });
                             }

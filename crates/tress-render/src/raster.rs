@@ -4,8 +4,8 @@
 //! shadow queries, everything that does not depend on the material).
 
 use crate::tile::{
-    has_bounce, lights_per_point, HeadLight, LightAt, PixelBase, Prepared, Quality, ShadePoint,
-    TilePoints,
+    has_bounce, lights_per_point, HeadLight, LightAt, PixelBase, Prepared, Quality, RelightPoint,
+    ShadePoint, TilePoints, NO_HEAD,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use tress_shading::num::fast_floor;
@@ -424,6 +424,8 @@ pub(crate) fn gather_tile(
         lights: Vec::with_capacity(most * nl),
         head_lights: Vec::new(),
         bounce: Vec::new(),
+        relight: Vec::with_capacity(most),
+        head_points: Vec::new(),
     };
     for i in 0..npx {
         // A tile takes milliseconds: a stale preview should not wait for it.
@@ -459,31 +461,25 @@ pub(crate) fn gather_tile(
                     };
                     out.head_at = tp.head_lights.len() as u32;
                     head_lights(p, e, hh.pos, weight, &mut tp.head_lights);
+                    tp.head_points.push((hh.pos, weight));
                 } else {
                     let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
                     let wo = (view.eye - pos).normalize_or(-view.fwd);
                     let frame = fiber_frame(tan, wo);
                     let radius = p.hair.radius_on(f.seg as usize, f.u);
-                    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
-                        let inc = l.incident(pos);
-                        let vis = match &p.scene.head {
-                            Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
-                            None => 1.0,
-                        };
-                        let n = if vis > 0.0 {
-                            dom.hair_count(pos + inc.wi * shared_corridor(radius, inc.wi, wo))
-                        } else {
-                            0.0
-                        };
-                        tp.lights.push(LightAt {
-                            wi_fiber: to_frame(&frame, inc.wi),
-                            irradiance: inc.irradiance * vis,
-                            n,
-                        });
-                    }
-                    if let (true, Some(e)) = (bounce, &p.scene.head) {
-                        bounce_light(p, e, pos, &frame, &mut tp);
-                    }
+                    light_hair_point(
+                        p,
+                        pos,
+                        (&frame, wo),
+                        radius,
+                        bounce,
+                        &mut tp.lights,
+                        &mut tp.bounce,
+                    );
+                    tp.relight.push(RelightPoint {
+                        tangent: tan,
+                        radius,
+                    });
                     tp.points.push(ShadePoint {
                         ctx: ShadingContext {
                             strand,
@@ -509,6 +505,123 @@ pub(crate) fn gather_tile(
     Some(tp)
 }
 
+/// What reaches the hair point `pos` (seen along `wo`, in the fiber frame `frame`, of radius
+/// `radius`) from light `l` whose shadow map is `dom`.
+#[inline]
+fn light_at(
+    p: &Prepared,
+    l: &crate::scene::Light,
+    dom: &crate::dom::DeepOpacityMap,
+    pos: Vec3,
+    (frame, wo): (&[Vec3; 3], Vec3),
+    radius: f32,
+) -> LightAt {
+    let inc = l.incident(pos);
+    let vis = match &p.scene.head {
+        Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
+        None => 1.0,
+    };
+    let n = if vis > 0.0 {
+        dom.hair_count(pos + inc.wi * shared_corridor(radius, inc.wi, wo))
+    } else {
+        0.0
+    };
+    LightAt {
+        wi_fiber: to_frame(frame, inc.wi),
+        irradiance: inc.irradiance * vis,
+        n,
+    }
+}
+
+/// Appends the lights at the hair point `pos` (seen along `wo`, in the fiber frame `frame`,
+/// of radius `radius`) to `lights`, one per scene light and, with `bounce`, the head's
+/// reflected light last (and the head's lights below the point to `head_below`).
+#[inline]
+fn light_hair_point(
+    p: &Prepared,
+    pos: Vec3,
+    (frame, wo): (&[Vec3; 3], Vec3),
+    radius: f32,
+    bounce: bool,
+    lights: &mut Vec<LightAt>,
+    head_below: &mut Vec<HeadLight>,
+) {
+    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
+        lights.push(light_at(p, l, dom, pos, (frame, wo), radius));
+    }
+    if let (true, Some(e)) = (bounce, &p.scene.head) {
+        bounce_light(p, e, pos, frame, lights, head_below);
+    }
+}
+
+/// Lights a tile's kept shading inputs again with the lights and shadow maps of `p` (a light
+/// change: the same strands, head and camera, so the same fragments, points and weights):
+/// every light entry of its points and of its head pixels is made anew, exactly as
+/// [`gather_tile`] makes them, so the tile shades bit for bit as a fresh one. Returns false
+/// when cancelled, with the tile as it was.
+pub(crate) fn relight_tile(
+    p: &Prepared,
+    view: &View,
+    tp: &mut TilePoints,
+    cancel: &AtomicBool,
+) -> bool {
+    let nl = lights_per_point(p);
+    let bounce = has_bounce(p);
+    let frames: Vec<([Vec3; 3], Vec3)> = tp
+        .points
+        .iter()
+        .zip(&tp.relight)
+        .map(|(pt, rp)| {
+            let wo = (view.eye - pt.ctx.position).normalize_or(-view.fwd);
+            (fiber_frame(rp.tangent, wo), wo)
+        })
+        .collect();
+    let empty = LightAt {
+        wi_fiber: Vec3::X,
+        irradiance: Rgb::ZERO,
+        n: 0.0,
+    };
+    let mut lights = vec![empty; tp.points.len() * nl];
+    // Light by light (each map's texels stay in cache over the tile's points), each entry
+    // exactly what `gather_tile` computes for it.
+    for (k, (l, dom)) in p.scene.lights.iter().zip(p.doms).enumerate() {
+        if cancel.load(Ordering::Relaxed) {
+            return false;
+        }
+        for (j, ((pt, rp), (frame, wo))) in
+            tp.points.iter().zip(&tp.relight).zip(&frames).enumerate()
+        {
+            lights[j * nl + k] = light_at(p, l, dom, pt.ctx.position, (frame, *wo), rp.radius);
+        }
+    }
+    let mut head_below = Vec::new();
+    if let (true, Some(e)) = (bounce, &p.scene.head) {
+        let mut one = Vec::with_capacity(1);
+        for (j, (pt, (frame, _))) in tp.points.iter().zip(&frames).enumerate() {
+            one.clear();
+            bounce_light(p, e, pt.ctx.position, frame, &mut one, &mut head_below);
+            lights[j * nl + nl - 1] = one[0];
+        }
+    }
+    let mut head_at = Vec::with_capacity(tp.head_points.len());
+    let mut head = Vec::with_capacity(tp.head_points.len() * p.scene.lights.len());
+    if let Some(e) = &p.scene.head {
+        for &(pos, weight) in &tp.head_points {
+            head_at.push(head.len() as u32);
+            head_lights(p, e, pos, weight, &mut head);
+        }
+    }
+    let mut next = head_at.into_iter();
+    for b in tp.base.iter_mut().filter(|b| b.head_at != NO_HEAD) {
+        // A head pixel is kept only with the head, so there is one entry for each.
+        b.head_at = next.next().unwrap_or(NO_HEAD);
+    }
+    tp.lights = lights;
+    tp.head_lights = head;
+    tp.bounce = head_below;
+    true
+}
+
 /// The light the head reflects onto the hair point at `pos`: one more light, from the head's
 /// center, appended to `tp.lights`, and the head's lights at the point below (where the line
 /// from the center meets the head) to `tp.bounce`, which the material's hair shadow turns
@@ -520,18 +633,25 @@ pub(crate) fn gather_tile(
 /// the irradiance it gives is `π L (r_head / r)²`, with r the distance from the center (the
 /// head's radius along that line over the point's). That light reaches the point through the
 /// hairs between, counted along the line from the center by the radial maps.
-fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3], tp: &mut TilePoints) {
+fn bounce_light(
+    p: &Prepared,
+    e: &Ellipsoid,
+    pos: Vec3,
+    frame: &[Vec3; 3],
+    lights: &mut Vec<LightAt>,
+    bounce: &mut Vec<HeadLight>,
+) {
     let nl = p.scene.lights.len();
     let d = pos - e.center;
     let q = (d / e.radii).length();
     if q.is_nan() || q <= 1.0 || q.is_infinite() {
         // Inside the head (or at its center): no line out to the point.
-        tp.lights.push(LightAt {
+        lights.push(LightAt {
             wi_fiber: Vec3::X,
             irradiance: Rgb::ZERO,
             n: 0.0,
         });
-        tp.bounce.extend(std::iter::repeat_n(
+        bounce.extend(std::iter::repeat_n(
             HeadLight {
                 radiance: Rgb::ZERO,
                 n: 0.0,
@@ -540,10 +660,12 @@ fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3], tp: &
         ));
         return;
     }
-    let below = e.center + d / q;
-    head_lights(p, e, below, 1.0, &mut tp.bounce);
+    match p.head_map {
+        Some(map) => map.lookup(d, bounce),
+        None => head_lights(p, e, e.center + d / q, 1.0, bounce),
+    }
     let n = crate::dom::radial_hair_count(p.radial, e.center, pos);
-    tp.lights.push(LightAt {
+    lights.push(LightAt {
         wi_fiber: to_frame(frame, -d / d.length()),
         irradiance: Rgb::splat(std::f32::consts::PI / (q * q)),
         n,

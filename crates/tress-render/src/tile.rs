@@ -39,6 +39,9 @@ pub(crate) struct Prepared<'a> {
     pub doms: &'a [DeepOpacityMap],
     /// The six maps from the head's center (empty without a head).
     pub radial: &'a [DeepOpacityMap],
+    /// The head's lights tabulated around it ([`crate::headmap::HeadMap::build`] of these
+    /// maps), for the light it reflects; without it each point looks them up itself.
+    pub head_map: Option<&'a crate::headmap::HeadMap>,
     pub scene: &'a Scene,
 }
 
@@ -125,6 +128,19 @@ pub(crate) struct TilePoints {
     /// With a head ([`has_bounce`]): per point, one entry per light for the head point below
     /// it, whose reflected light reaches the point (the last of its `lights`).
     pub(crate) bounce: Vec<HeadLight>,
+    /// Per point, what lighting it again needs beyond its shading inputs
+    /// ([`crate::raster::relight_tile`]).
+    pub(crate) relight: Vec<RelightPoint>,
+    /// Per pixel that shows the head (in pixel order), the head's point and weight there.
+    pub(crate) head_points: Vec<(Vec3, f32)>,
+}
+
+/// A hair point's fiber tangent and radius: with its position and the camera, they give its
+/// lights again after a light change.
+#[derive(Clone, Copy)]
+pub(crate) struct RelightPoint {
+    pub(crate) tangent: Vec3,
+    pub(crate) radius: f32,
 }
 
 /// Whether the hair is lit by the light the head reflects: a head, and the maps that count
@@ -145,6 +161,8 @@ impl TilePoints {
         self.lights.shrink_to_fit();
         self.head_lights.shrink_to_fit();
         self.bounce.shrink_to_fit();
+        self.relight.shrink_to_fit();
+        self.head_points.shrink_to_fit();
     }
 
     pub(crate) fn bytes(&self) -> usize {
@@ -153,5 +171,7 @@ impl TilePoints {
             + self.points.len() * std::mem::size_of::<ShadePoint>()
             + self.lights.len() * std::mem::size_of::<LightAt>()
             + (self.head_lights.len() + self.bounce.len()) * std::mem::size_of::<HeadLight>()
+            + self.relight.len() * std::mem::size_of::<RelightPoint>()
+            + self.head_points.len() * std::mem::size_of::<(Vec3, f32)>()
     }
 }

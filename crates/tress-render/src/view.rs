@@ -74,7 +74,13 @@ pub(crate) fn build_doms(
     let center = 0.5 * (lo + hi);
     let radius = (0.5 * (hi - lo).length()).max(1e-3);
     let mut doms = Vec::with_capacity(scene.lights.len());
-    for l in &scene.lights {
+    let environment_from = scene.lights.len() - scene.environment.as_ref().map_or(0, |e| e.sampled);
+    for (i, l) in scene.lights.iter().enumerate() {
+        let res = if i >= environment_from {
+            environment_dom_res(q.dom_res)
+        } else {
+            q.dom_res
+        };
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
         }
@@ -84,7 +90,7 @@ pub(crate) fn build_doms(
                 hair,
                 center,
                 radius,
-                (q.dom_res, q.dom_layers),
+                (res, q.dom_layers),
                 strand_stride,
                 cancel,
             )
@@ -93,6 +99,16 @@ pub(crate) fn build_doms(
         ph.mark("shadow map");
     }
     Ok(doms)
+}
+
+/// The shadow map resolution of a light standing in for part of an environment, for maps of
+/// `dom_res` otherwise: half (at least 48 texels, at most `dom_res`). Such a light is a whole
+/// region of the sky, tens of degrees across unless a small bright source fills it, whose
+/// shadows are soft: a finer map sharpens them beyond what the region casts, and the
+/// eight maps of the default sampling at full resolution were most of a preview's time after
+/// a light change (8 × 19 ms against 8 × 10 ms at 256²).
+pub(crate) fn environment_dom_res(dom_res: usize) -> usize {
+    (dom_res / 2).max(48).min(dom_res)
 }
 
 /// One strand in this many is splatted into the maps from the head's center (counted that
@@ -377,28 +393,39 @@ pub(crate) fn render_view(
 }
 
 /// Renders a view again from its kept shading inputs, with `shading`'s material. `p` must hold the
-/// scene, strands and shadows the view was rendered with: only the material may differ. The
-/// image is bit for bit what [`render_view`] makes with that material.
+/// scene, strands and shadows the view was rendered with: only the material may differ. With
+/// `relight`, only the lights and their shadow maps changed since it was kept (the same
+/// strands, head and camera): each tile is lit again first ([`crate::raster::relight_tile`]),
+/// in the same pass, while its points are in cache. The image is bit for bit what
+/// [`render_view`] makes with that material (and those lights). A cancelled relight leaves
+/// some tiles lit anew and some not: the view is then not to be used again.
 pub(crate) fn shade_view(
     p: &Prepared,
     shading: &Shading,
-    v: &ViewPoints,
+    v: &mut ViewPoints,
+    relight: bool,
     cancel: &AtomicBool,
 ) -> Result<Aovs, RenderError> {
     let mut ph = crate::timing::Phases::start();
+    let view = View::new(p.scene, v.width, v.height);
     // Most points first, so the last tile to finish is a small one.
-    let mut order: Vec<usize> = (0..v.tiles.len()).collect();
-    order.sort_by_key(|&t| std::cmp::Reverse(v.tiles[t].points.len()));
-    let shaded: Vec<Option<TileOut>> = order
-        .par_iter()
+    let mut order: Vec<(usize, &mut TilePoints)> = v.tiles.iter_mut().enumerate().collect();
+    order.sort_by_key(|(_, tp)| std::cmp::Reverse(tp.points.len()));
+    let shaded: Vec<(usize, Option<TileOut>)> = order
+        .into_par_iter()
         .with_max_len(1)
-        .map(|&t| shade_points(shading, p, &v.tiles[t], cancel))
+        .map(|(t, tp)| {
+            if relight && !crate::raster::relight_tile(p, &view, tp, cancel) {
+                return (t, None);
+            }
+            (t, shade_points(shading, p, tp, cancel))
+        })
         .collect();
     if cancel.load(Ordering::Relaxed) {
         return Err(RenderError::Cancelled);
     }
     let mut outs: Vec<Option<TileOut>> = (0..v.tiles.len()).map(|_| None).collect();
-    for (o, &t) in shaded.into_iter().zip(&order) {
+    for (t, o) in shaded {
         outs[t] = o;
     }
     let outs: Vec<TileOut> = outs
@@ -444,7 +471,15 @@ pub(crate) fn render_full(
         },
         doms: &shadows.doms,
         radial: &shadows.radial,
+        head_map: None,
         scene,
+    };
+    let head_map = (!p.radial.is_empty())
+        .then(|| crate::headmap::HeadMap::build(&p))
+        .flatten();
+    let p = Prepared {
+        head_map: head_map.as_ref(),
+        ..p
     };
     progress(0.15);
     let req = ViewRequest {

@@ -691,6 +691,52 @@ fn preview_session_reshades_kept_views_and_rasterizes_a_new_camera_again() {
 }
 
 #[test]
+fn a_light_change_relights_the_kept_views_bit_for_bit() {
+    // The head's reflected light (multiple scattering on) and a light count that changes:
+    // every light entry of the kept points, their head light and the head's pixels are
+    // made again.
+    let (hair, s, settings) = preview_fixture();
+    let m = example("brunette.json");
+    let mut session = PreviewSession::new();
+    preview_images(Some(&mut session), &s, &hair, &m, &settings);
+    let kept = session.kept_view_bytes();
+    assert!(kept > 0);
+    let mut moved = s.clone();
+    moved.lights.push(Light {
+        kind: LightKind::Point {
+            position: Vec3::new(-1.5, 1.0, 2.0),
+        },
+        color: tress_shading::Rgb::new(1.0, 0.8, 0.6),
+        intensity: 3.0,
+    });
+    moved.lights[0].kind = LightKind::Directional {
+        direction: Vec3::new(-0.4, 0.8, 0.3).normalize(),
+    };
+    let relit = preview_images(Some(&mut session), &moved, &hair, &m, &settings);
+    assert_eq!(relit, preview_images(None, &moved, &hair, &m, &settings));
+    assert_ne!(
+        relit.last(),
+        preview_images(None, &s, &hair, &m, &settings).last()
+    );
+    // The views were kept through the light change (relit, not rasterized again): they
+    // grew only by the extra light's entries.
+    assert!(session.kept_view_bytes() > kept);
+
+    // A light change cancelled after its first image (the coarse view relit, the others
+    // not): the next preview equals a fresh one.
+    let cancel = AtomicBool::new(false);
+    let mut images = 0;
+    let r = session.render(&s, &hair, &m, &settings, &cancel, &mut |_, _| {
+        images += 1;
+        cancel.store(true, Ordering::Relaxed);
+    });
+    assert!(matches!(r, Err(RenderError::Cancelled)), "{r:?}");
+    assert_eq!(images, 1);
+    let again = preview_images(Some(&mut session), &s, &hair, &m, &settings);
+    assert_eq!(again, preview_images(None, &s, &hair, &m, &settings));
+}
+
+#[test]
 fn coarse_image_comes_before_the_full_shadow_maps_are_built() {
     let (hair, s, settings) = preview_fixture();
     let m = example("brunette.json");
