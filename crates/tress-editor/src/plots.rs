@@ -178,7 +178,7 @@ impl PlotJob {
 /// The material in the plot crate's terms (the same shape; kept as a conversion so the
 /// editor builds whether tress-plot re-exports the shading crate's type or mirrors it).
 #[allow(clippy::clone_on_copy)]
-pub(crate) fn plot_material(m: &Material) -> tress_plot::Material {
+pub fn plot_material(m: &Material) -> tress_plot::Material {
     match m {
         Material::Afc(a) => tress_plot::Material::Afc(a.clone()),
         Material::Physical { params, multiple } => tress_plot::Material::Physical {
@@ -221,7 +221,9 @@ fn plan(req: &PlotRequest) -> Vec<(PlotSlot, String, PlotJob)> {
     ];
     match req.shown {
         PlotSlot::Heatmap => panels.push((PlotSlot::Heatmap, PlotKind::Heatmap, req.panel_px[1])),
-        PlotSlot::Dual => panels.push((PlotSlot::Dual, PlotKind::Dual, req.panel_px[1] * 3 / 4)),
+        // At the full panel height, like the heat map: at three quarters of it the plot fell
+        // below the size that gets tick labels, captions and a legend, and could not be read.
+        PlotSlot::Dual => panels.push((PlotSlot::Dual, PlotKind::Dual, req.panel_px[1])),
         _ => {}
     }
     for (slot, kind, h) in panels {

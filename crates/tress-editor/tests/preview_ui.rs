@@ -125,6 +125,42 @@ fn drag_orbits_scroll_zooms_and_middle_drag_pans() {
 }
 
 #[test]
+fn double_click_on_the_preview_resets_elevation_zoom_and_pan() {
+    let d = tmpdir("reset");
+    // Frames 50 ms apart: two clicks a frame apart are inside egui's double-click delay
+    // (0.3 s; the default quarter-second step made them two clicks).
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 900.0))
+        .with_step_dt(0.05)
+        .build_ui_state(
+            |ui, app: &mut EditorApp| app.ui(ui),
+            EditorApp::new(graph(), opts(&d)),
+        );
+    h.run_steps(3);
+    {
+        let s = &mut h.state_mut().preview_settings;
+        s.orbit_deg = 33.0;
+        s.elevation_deg = 12.0;
+        s.zoom = 1.8;
+        s.pan = [0.1, -0.05];
+    }
+    h.run_steps(1);
+    let p = on_image(&h);
+    h.hover_at(p);
+    h.run_steps(1);
+    for _ in 0..2 {
+        press(&h, p, egui::PointerButton::Primary, true);
+        h.run_steps(1);
+        press(&h, p, egui::PointerButton::Primary, false);
+        h.run_steps(1);
+    }
+    let s = h.state().preview_settings.clone();
+    assert_eq!((s.elevation_deg, s.zoom, s.pan), (0.0, 1.0, [0.0, 0.0]));
+    // The orbit stays where the artist turned the groom.
+    assert_eq!(s.orbit_deg, 33.0);
+}
+
+#[test]
 fn size_samples_and_environment_pickers_are_remembered_with_the_session() {
     let d = tmpdir("pick");
     let mut h = harness(EditorApp::new(graph(), opts(&d)));
@@ -338,4 +374,24 @@ fn export_plot_writes_the_current_plot_as_png() {
     colours.sort();
     colours.dedup();
     assert!(colours.len() > 20, "{} colours", colours.len());
+
+    // The heat map and the dual plot export as themselves (they were the azimuthal plot):
+    // each image is the one `tress plot` draws of that kind at that size.
+    for (tab, kind) in [
+        ("heat map", tress_plot::PlotKind::Heatmap),
+        ("dual", tress_plot::PlotKind::Dual),
+    ] {
+        h.get_by_label(tab).click();
+        h.run_steps(2);
+        let out = d.join(format!("{tab}.png"));
+        h.state_mut().export_plot(&out).unwrap();
+        let st = graph();
+        let m = tress_editor::plots::material_of(&st.doc, &st.base_dir()).unwrap();
+        let mut opts = tress_plot::PlotOptions::new(kind, 960, 720);
+        opts.theta_i_deg = h.state().view.theta_i_deg;
+        let want =
+            tress_plot::plot_png(&tress_editor::plots::plot_material(&m), None, &opts).unwrap();
+        let got = std::fs::read(&out).unwrap();
+        assert!(got == want, "{tab}: the export is not the {kind:?} plot");
+    }
 }

@@ -102,6 +102,9 @@ pub(crate) fn layout(
     let a = f.area;
     let row_h = (a[3] - a[1]) / n_rows;
     let col_w = 0.5 * (a[2] - a[0]);
+    // A panel narrower than its full caption (the editor's plot panel) gets the short one:
+    // a long caption ran over its neighbour and into the legend.
+    let narrow = col_w < 320.0;
     let mut panels = Vec::new();
     let (mut any_equal, mut any_colored) = (false, false);
     for (k, (ts, name)) in rows.iter().enumerate() {
@@ -163,7 +166,11 @@ pub(crate) fn layout(
                 x_range: [-90.0, 90.0],
                 y_range: [0.0, a_top],
             },
-            caption: format!("{name}: attenuation āf, āb, Ab"),
+            caption: if narrow {
+                format!("{name}: āf, āb, Ab")
+            } else {
+                format!("{name}: attenuation āf, āb, Ab")
+            },
             x_label: "θ (degrees)".into(),
             y_label: String::new(),
             x_ticks: ticks(-90.0, 90.0, 45.0),
@@ -178,7 +185,11 @@ pub(crate) fn layout(
                 x_range: [-90.0, 90.0],
                 y_range: [g_bot, g_top],
             },
-            caption: format!("{name}: back-scatter shift Δb, width σb (°)"),
+            caption: if narrow {
+                format!("{name}: Δb, σb (°)")
+            } else {
+                format!("{name}: back-scatter shift Δb, width σb (°)")
+            },
             x_label: "θ (degrees)".into(),
             y_label: String::new(),
             x_ticks: ticks(-90.0, 90.0, 45.0),

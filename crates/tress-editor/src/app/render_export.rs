@@ -10,7 +10,7 @@ use std::thread::JoinHandle;
 
 use egui::{Context, Id};
 
-use super::EditorApp;
+use super::{CompareMode, EditorApp};
 use crate::plots::PlotSlot;
 use crate::preview::PreviewSettings;
 
@@ -196,23 +196,31 @@ fn settings_hash(spec: &RenderJobSpec) -> String {
     format!("{h:016x}")
 }
 
-/// The panel plot `slot` of `doc` at `theta_i_deg`, drawn at `width`×`height`, as PNG bytes.
+/// The panel plot `slot` of `doc` at `theta_i_deg` (with `compare`, the A/B physical graph and
+/// its folder, on the same axes), drawn at `width`×`height`, as PNG bytes.
 pub fn plot_png(
     doc: &tress_graph::Document,
     base_dir: &Path,
+    compare: Option<(&tress_graph::Document, &Path)>,
     slot: &PlotSlot,
     theta_i_deg: f32,
     (width, height): (u32, u32),
 ) -> Result<Vec<u8>, String> {
     let kind = match slot {
         PlotSlot::Longitudinal => tress_plot::PlotKind::Longitudinal,
+        PlotSlot::Heatmap => tress_plot::PlotKind::Heatmap,
+        PlotSlot::Dual => tress_plot::PlotKind::Dual,
         _ => tress_plot::PlotKind::Azimuthal,
     };
     let m = crate::plots::material_of(doc, base_dir)?;
     let mut opts = tress_plot::PlotOptions::new(kind, width, height);
     opts.theta_i_deg = theta_i_deg;
     opts.show_sum = kind == tress_plot::PlotKind::Azimuthal;
-    tress_plot::plot_png(&crate::plots::plot_material(&m), None, &opts).map_err(|e| e.to_string())
+    let c = compare
+        .map(|(d, dir)| crate::plots::material_of(d, dir).map(|m| crate::plots::plot_material(&m)))
+        .transpose()?;
+    tress_plot::plot_png(&crate::plots::plot_material(&m), c.as_ref(), &opts)
+        .map_err(|e| e.to_string())
 }
 
 /// What the export window shows between frames (the job itself is on the app).
@@ -288,11 +296,20 @@ impl EditorApp {
         e.job = Some(RenderJob::start(spec, move || c.request_repaint()));
     }
 
-    /// Writes the plot panel's current plot as a PNG at `path` (960×720), atomically.
+    /// Writes the plot panel's current plot (with the A/B physical graph when the panel shows
+    /// it) as a PNG at `path` (960×720), atomically.
     pub fn export_plot(&mut self, path: &Path) -> Result<(), String> {
+        let physical = match (&self.view.compare, &self.view.physical_graph) {
+            (CompareMode::Physical, Some(p)) => Some((
+                tress_graph::load_file(p).map_err(|e| e.to_string())?,
+                p.parent().map(Path::to_path_buf).unwrap_or_default(),
+            )),
+            _ => None,
+        };
         let bytes = plot_png(
             &self.state.doc,
             &self.state.base_dir(),
+            physical.as_ref().map(|(d, dir)| (d, dir.as_path())),
             &self.view.plot,
             self.view.theta_i_deg,
             (960, 720),
