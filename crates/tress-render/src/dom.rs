@@ -126,15 +126,24 @@ impl LightView {
                 k,
             ))
         } else {
-            Some((
-                Vec2::new(
-                    self.half_res + x * self.scale,
-                    self.half_res - y * self.scale,
-                ),
-                z,
-                self.scale,
-            ))
+            let (uv, z) = self.project_orthographic(p);
+            Some((uv, z, self.scale))
         }
+    }
+
+    /// [`LightView::project`] of an orthographic view: texel coordinates and depth.
+    #[inline]
+    fn project_orthographic(&self, p: Vec3) -> (Vec2, f32) {
+        let c = p - self.eye;
+        let z = c.dot(self.fwd);
+        let (x, y) = (c.dot(self.right), c.dot(self.up));
+        (
+            Vec2::new(
+                self.half_res + x * self.scale,
+                self.half_res - y * self.scale,
+            ),
+            z,
+        )
     }
 }
 
@@ -236,6 +245,18 @@ impl DeepOpacityMap {
         let chunk = 4096;
         let mut ph = crate::timing::Phases::start();
 
+        // An orthographic view projects each point once for both passes (a perspective one
+        // projects every piece of a segment on its own).
+        let projected: Vec<(Vec2, f32)> = if view.perspective {
+            Vec::new()
+        } else {
+            hair.set
+                .points
+                .par_iter()
+                .with_min_len(8192)
+                .map(|&p| view.project_orthographic(p))
+                .collect()
+        };
         // Pass 1: the nearest hair depth per texel (positive floats order like their bits).
         // Each worker keeps a private map, merged by min: exact, so independent of scheduling.
         let nchunks = nseg.div_ceil(chunk);
@@ -246,7 +267,7 @@ impl DeepOpacityMap {
             cancel,
             |c, zmin| {
                 for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
-                    walk_segment(hair, s, &view, 1.0, |uv, z, _area| {
+                    walk_segment(hair, s, &view, &projected, 1.0, |uv, z, _area| {
                         let (x, y) = (fast_floor(uv.x) as isize, fast_floor(uv.y) as isize);
                         if x >= 0 && y >= 0 && (x as usize) < res && (y as usize) < res {
                             let t = &mut zmin[y as usize * res + x as usize];
@@ -315,7 +336,7 @@ impl DeepOpacityMap {
         let lf = layers as f32;
         let acc = per_worker(nchunks, texels * layers, 0u32, cancel, |c, acc| {
             for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
-                walk_segment(hair, s, &view, 1.0, |uv, z, area| {
+                walk_segment(hair, s, &view, &projected, 2.0, |uv, z, area| {
                     let area = area * weight;
                     let (x, y, weights) = bilinear(uv);
                     if x >= 0 && y >= 0 && (x as usize) + 1 < res && (y as usize) + 1 < res {
@@ -566,11 +587,21 @@ fn walk_segment(
     hair: &Hair,
     s: usize,
     view: &LightView,
+    projected: &[(Vec2, f32)],
     step: f32,
     mut f: impl FnMut(Vec2, f32, f32),
 ) {
     let (p0, p1, r0, r1) = hair.segment_world(s);
-    let (Some(a), Some(b)) = (view.project(p0), view.project(p1)) else {
+    let ends = if projected.is_empty() {
+        (view.project(p0), view.project(p1))
+    } else {
+        // The same projection, made once per point for both passes and both segments
+        // that share the point.
+        let i = hair.prep.seg_point[s] as usize;
+        let ((a, za), (b, zb)) = (projected[i], projected[i + 1]);
+        (Some((a, za, view.scale)), Some((b, zb, view.scale)))
+    };
+    let (Some(a), Some(b)) = ends else {
         return;
     };
     if view.clip {
