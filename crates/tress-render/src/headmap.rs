@@ -6,9 +6,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 use tress_shading::Rgb;
 
+use crate::dom::DeepOpacityMap;
 use crate::ext::Ellipsoid;
-use crate::raster::head_lights;
-use crate::tile::{HeadLight, Prepared};
+use crate::geom::ellipsoid_normal;
+use crate::scene::Scene;
 
 /// Texels around the head (longitude) of [`HeadMap`]; half as many from pole to pole. At
 /// 128 × 64 a texel is under 3° of the head: finer than the shadow maps' texels on it at
@@ -28,19 +29,19 @@ pub(crate) struct HeadMap {
 }
 
 impl HeadMap {
-    /// Tabulates the head's lights of `p` (its scene's head, lights and shadow maps); `None`
-    /// without a head.
-    pub(crate) fn build(p: &Prepared) -> Option<HeadMap> {
-        let e = p.scene.head.as_ref()?;
+    /// Tabulates the head's lights of `scene` (its head and lights, shadowed by `doms`, one
+    /// per light); `None` without a head.
+    pub(crate) fn build(scene: &Scene, doms: &[DeepOpacityMap]) -> Option<HeadMap> {
+        let e = scene.head.as_ref()?;
         let (width, height) = (HEAD_MAP_WIDTH, HEAD_MAP_WIDTH / 2);
-        let lights = p.scene.lights.len();
+        let lights = scene.lights.len();
         let rows: Vec<Vec<HeadLight>> = (0..height)
             .into_par_iter()
             .map(|row| {
                 let mut out = Vec::with_capacity(width * lights);
                 for col in 0..width {
                     let d = texel_direction(col, row, width, height);
-                    head_lights(p, e, surface_toward(e, d), 1.0, &mut out);
+                    head_lights((scene, doms), e, surface_toward(e, d), 1.0, &mut out);
                 }
                 out
             })
@@ -105,6 +106,45 @@ fn texel_direction(col: usize, row: usize, width: usize, height: usize) -> Vec3 
 /// Where the line from the center of `e` toward `d` leaves its surface.
 fn surface_toward(e: &Ellipsoid, d: Vec3) -> Vec3 {
     e.center + d / (d / e.radii).length()
+}
+
+/// Per light, the unshadowed Lambertian radiance of the head at `pos` times `weight` and the
+/// hairs in front, appended to `out` (one entry per light).
+pub(crate) fn head_lights(
+    (scene, doms): (&Scene, &[DeepOpacityMap]),
+    e: &Ellipsoid,
+    pos: Vec3,
+    weight: f32,
+    out: &mut Vec<HeadLight>,
+) {
+    let n = ellipsoid_normal(e, pos);
+    for (l, dom) in scene.lights.iter().zip(doms) {
+        let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
+        let c = n.dot(inc.wi);
+        out.push(if c <= 0.0 {
+            HeadLight {
+                radiance: Rgb::ZERO,
+                n: 0.0,
+            }
+        } else {
+            HeadLight {
+                radiance: scene.head_color
+                    * std::f32::consts::FRAC_1_PI
+                    * inc.irradiance
+                    * (c * weight),
+                n: dom.hair_count(pos),
+            }
+        });
+    }
+}
+
+/// One light on the head seen through a pixel: its unshadowed Lambertian radiance (times the
+/// head's weight in the pixel) and the hairs in front; the material's hair shadows it when
+/// the tile is shaded (its forward scattering depends on the material).
+#[derive(Clone, Copy)]
+pub(crate) struct HeadLight {
+    pub(crate) radiance: Rgb,
+    pub(crate) n: f32,
 }
 
 #[cfg(test)]

@@ -366,7 +366,7 @@ impl PreviewSession {
                     scene,
                 };
                 let head_map = (!radial.is_empty())
-                    .then(|| crate::headmap::HeadMap::build(&p))
+                    .then(|| crate::headmap::HeadMap::build(p.scene, p.doms))
                     .flatten();
                 let p = Prepared {
                     head_map: head_map.as_ref(),

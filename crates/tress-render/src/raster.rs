@@ -14,7 +14,8 @@ use glam::{Vec2, Vec3};
 use tress_shading::Rgb;
 
 use crate::ext::{Ellipsoid, ShadingContext};
-use crate::geom::{ellipsoid_normal, head_visibility, ray_ellipsoid};
+use crate::geom::{head_visibility, ray_ellipsoid};
+use crate::headmap::head_lights;
 use crate::scene::Scene;
 
 /// Segment id marking the head occluder's fragment.
@@ -460,7 +461,7 @@ pub(crate) fn gather_tile(
                         continue;
                     };
                     out.head_at = tp.head_lights.len() as u32;
-                    head_lights(p, e, hh.pos, weight, &mut tp.head_lights);
+                    head_lights((p.scene, p.doms), e, hh.pos, weight, &mut tp.head_lights);
                     tp.head_points.push((hh.pos, weight));
                 } else {
                     let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
@@ -608,7 +609,7 @@ pub(crate) fn relight_tile(
     if let Some(e) = &p.scene.head {
         for &(pos, weight) in &tp.head_points {
             head_at.push(head.len() as u32);
-            head_lights(p, e, pos, weight, &mut head);
+            head_lights((p.scene, p.doms), e, pos, weight, &mut head);
         }
     }
     let mut next = head_at.into_iter();
@@ -662,7 +663,7 @@ fn bounce_light(
     }
     match p.head_map {
         Some(map) => map.lookup(d, bounce),
-        None => head_lights(p, e, e.center + d / q, 1.0, bounce),
+        None => head_lights((p.scene, p.doms), e, e.center + d / q, 1.0, bounce),
     }
     let n = crate::dom::radial_hair_count(p.radial, e.center, pos);
     lights.push(LightAt {
@@ -670,36 +671,6 @@ fn bounce_light(
         irradiance: Rgb::splat(std::f32::consts::PI / (q * q)),
         n,
     });
-}
-
-/// Per light, the unshadowed Lambertian radiance of the head at `pos` times `weight` and the
-/// hairs in front, appended to `out` (one entry per light).
-pub(crate) fn head_lights(
-    p: &Prepared,
-    e: &Ellipsoid,
-    pos: Vec3,
-    weight: f32,
-    out: &mut Vec<HeadLight>,
-) {
-    let n = ellipsoid_normal(e, pos);
-    for (l, dom) in p.scene.lights.iter().zip(p.doms) {
-        let inc = l.incident(pos + n * (1e-3 * e.radii.min_element()));
-        let c = n.dot(inc.wi);
-        out.push(if c <= 0.0 {
-            HeadLight {
-                radiance: Rgb::ZERO,
-                n: 0.0,
-            }
-        } else {
-            HeadLight {
-                radiance: p.scene.head_color
-                    * std::f32::consts::FRAC_1_PI
-                    * inc.irradiance
-                    * (c * weight),
-                n: dom.hair_count(pos),
-            }
-        });
-    }
 }
 
 /// Inserts a fragment into a pixel's depth-sorted list of K, merging the overflow (always the

@@ -9,6 +9,7 @@ use tress_shading::Rgb;
 use crate::dom::DeepOpacityMap;
 use crate::ext::{ShadeSample, ShadingContext};
 use crate::geom::Hair;
+pub(crate) use crate::headmap::HeadLight;
 use crate::scene::Scene;
 
 /// Internal knobs beyond [`RenderSettings`].
@@ -103,15 +104,6 @@ impl Default for PixelBase {
 
 /// `PixelBase::head_at` of a pixel that shows no head.
 pub(crate) const NO_HEAD: u32 = u32::MAX;
-
-/// One light on the head seen through a pixel: its unshadowed Lambertian radiance (times the
-/// head's weight in the pixel) and the hairs in front; the material's hair shadows it when
-/// the tile is shaded (its forward scattering depends on the material).
-#[derive(Clone, Copy)]
-pub(crate) struct HeadLight {
-    pub(crate) radiance: Rgb,
-    pub(crate) n: f32,
-}
 
 /// One tile's material-independent shading inputs: the composited head, alpha and depth per
 /// pixel, and the pixels' hair fragments front to back with the lights at each.

@@ -475,7 +475,7 @@ pub(crate) fn render_full(
         scene,
     };
     let head_map = (!p.radial.is_empty())
-        .then(|| crate::headmap::HeadMap::build(&p))
+        .then(|| crate::headmap::HeadMap::build(p.scene, p.doms))
         .flatten();
     let p = Prepared {
         head_map: head_map.as_ref(),
