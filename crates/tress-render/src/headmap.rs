@@ -1,13 +1,15 @@
-//! The head's lit surface tabulated once per view: the lights at points of the head, looked up
-//! by direction from its center, so the light the head reflects onto each hair point
-//! (`raster::bounce_light`) costs an interpolation instead of one shadow map lookup per light.
+//! The head's lit surface tabulated once per view: the lights at points of the head by
+//! direction from its center, turned into the head's radiance once per material
+//! ([`HeadMap::resolve`]), so the light the head reflects onto each hair point
+//! (`raster::bounce_light`) costs one interpolation instead of a shadow map lookup and a hair
+//! shadow per light.
 
 use glam::Vec3;
 use rayon::prelude::*;
 use tress_shading::Rgb;
 
 use crate::dom::DeepOpacityMap;
-use crate::ext::Ellipsoid;
+use crate::ext::{Ellipsoid, SurfaceShadow};
 use crate::geom::ellipsoid_normal;
 use crate::scene::Scene;
 
@@ -54,40 +56,65 @@ impl HeadMap {
         })
     }
 
-    /// The head's lights at the surface point toward `dir` (any length but zero) from the
-    /// center, bilinear between the four nearest texels (radiance and hair count alike),
-    /// appended to `out`, one entry per light.
-    pub(crate) fn lookup(&self, dir: Vec3, out: &mut Vec<HeadLight>) {
+    /// Where the line from the center toward `dir` (any length but zero) meets the map, in
+    /// texels (centers at integers; x wraps around, y is clamped to the rows).
+    pub(crate) fn tap(&self, dir: Vec3) -> HeadTap {
         let d = dir.normalize();
         let (w, h) = (self.width as f32, self.height as f32);
-        // The inverse of `texel_direction`, in texel units with centers at integers.
+        // The inverse of `texel_direction`.
         let theta = d.y.clamp(-1.0, 1.0).acos();
         let phi = d.z.atan2(d.x);
-        let x = (phi / std::f32::consts::TAU).rem_euclid(1.0) * w - 0.5;
-        let y = (theta / std::f32::consts::PI * h - 0.5).clamp(0.0, h - 1.0);
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = (x - x0, y - y0);
+        HeadTap {
+            x: (phi / std::f32::consts::TAU).rem_euclid(1.0) * w - 0.5,
+            y: (theta / std::f32::consts::PI * h - 0.5).clamp(0.0, h - 1.0),
+        }
+    }
+
+    /// The head's radiance per texel with `shadow`, the material's hair shadow: `Σ_l L_l T(n_l)`
+    /// (what the shading of one hair point did per light, done once per texel and material).
+    pub(crate) fn resolve(&self, shadow: &SurfaceShadow) -> HeadRadiance {
+        let texels = self
+            .texels
+            .par_chunks(self.lights.max(1))
+            .with_min_len(256)
+            .map(|lights| crate::shade::shade_head(shadow, lights))
+            .collect();
+        HeadRadiance {
+            width: self.width,
+            height: self.height,
+            texels,
+        }
+    }
+}
+
+/// A point of a [`HeadMap`]'s grid, texels (see [`HeadMap::tap`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct HeadTap {
+    pub(crate) x: f32,
+    pub(crate) y: f32,
+}
+
+/// The head's radiance over the directions of a [`HeadMap`], for one material's hair shadow.
+pub(crate) struct HeadRadiance {
+    width: usize,
+    height: usize,
+    texels: Vec<Rgb>,
+}
+
+impl HeadRadiance {
+    /// Bilinear between the four texels around `t`.
+    pub(crate) fn at(&self, t: HeadTap) -> Rgb {
+        let (x0, y0) = (t.x.floor(), t.y.floor());
+        let (fx, fy) = (t.x - x0, t.y - y0);
         let col = |c: f32| (c as i64).rem_euclid(self.width as i64) as usize;
         let (c0, c1) = (col(x0), col(x0 + 1.0));
-        let r0 = y0 as usize;
+        let r0 = (y0.max(0.0) as usize).min(self.height - 1);
         let r1 = (r0 + 1).min(self.height - 1);
-        let at = |r: usize, c: usize| (r * self.width + c) * self.lights;
-        let corners = [
-            (at(r0, c0), (1.0 - fx) * (1.0 - fy)),
-            (at(r0, c1), fx * (1.0 - fy)),
-            (at(r1, c0), (1.0 - fx) * fy),
-            (at(r1, c1), fx * fy),
-        ];
-        for l in 0..self.lights {
-            let mut radiance = Rgb::ZERO;
-            let mut n = 0.0;
-            for &(base, wt) in &corners {
-                let t = &self.texels[base + l];
-                radiance += t.radiance * wt;
-                n += t.n * wt;
-            }
-            out.push(HeadLight { radiance, n });
-        }
+        let at = |r: usize, c: usize| self.texels[r * self.width + c];
+        at(r0, c0) * ((1.0 - fx) * (1.0 - fy))
+            + at(r0, c1) * (fx * (1.0 - fy))
+            + at(r1, c0) * ((1.0 - fx) * fy)
+            + at(r1, c1) * (fx * fy)
     }
 }
 
@@ -153,24 +180,31 @@ mod tests {
 
     #[test]
     fn texel_directions_look_up_their_own_texel() {
-        // The lookup inverts the grid: a texel center's direction lands on that texel.
+        // The tap inverts the grid: a texel center's direction lands on that texel, whose
+        // value the radiance map returns.
         let (w, h) = (HEAD_MAP_WIDTH, HEAD_MAP_WIDTH / 2);
         let map = HeadMap {
             width: w,
             height: h,
             lights: 1,
-            texels: (0..w * h)
-                .map(|i| HeadLight {
-                    radiance: Rgb::splat(i as f32),
-                    n: i as f32,
-                })
-                .collect(),
+            texels: Vec::new(),
+        };
+        let radiance = HeadRadiance {
+            width: w,
+            height: h,
+            texels: (0..w * h).map(|i| Rgb::splat(i as f32)).collect(),
         };
         for (row, col) in [(0, 0), (5, 17), (31, 64), (63, 127), (40, 1)] {
-            let mut out = Vec::new();
-            map.lookup(texel_direction(col, row, w, h) * 3.0, &mut out);
+            let t = map.tap(texel_direction(col, row, w, h) * 3.0);
             let want = (row * w + col) as f32;
-            assert!((out[0].n - want).abs() < 1e-2, "{row},{col}: {}", out[0].n);
+            let got = radiance.at(t).x;
+            assert!(
+                (got - want).abs() < 1e-2 * want.max(1.0),
+                "{row},{col}: {got}"
+            );
         }
+        // Between two texels of a row: their mean.
+        let mid = radiance.at(HeadTap { x: 10.5, y: 3.0 }).x;
+        assert!((mid - (3 * w) as f32 - 10.5).abs() < 1e-3, "{mid}");
     }
 }

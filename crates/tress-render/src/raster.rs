@@ -4,8 +4,8 @@
 //! shadow queries, everything that does not depend on the material).
 
 use crate::tile::{
-    has_bounce, lights_per_point, HeadLight, LightAt, PixelBase, Prepared, Quality, RelightPoint,
-    ShadePoint, TilePoints, NO_HEAD,
+    has_bounce, lights_per_point, LightAt, PixelBase, Prepared, Quality, RelightPoint, ShadePoint,
+    TilePoints, NO_HEAD,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
 use tress_shading::num::fast_floor;
@@ -15,7 +15,7 @@ use tress_shading::Rgb;
 
 use crate::ext::{Ellipsoid, ShadingContext};
 use crate::geom::{head_visibility, ray_ellipsoid};
-use crate::headmap::head_lights;
+use crate::headmap::{head_lights, HeadTap};
 use crate::scene::Scene;
 
 /// Segment id marking the head occluder's fragment.
@@ -536,7 +536,7 @@ fn light_at(
 
 /// Appends the lights at the hair point `pos` (seen along `wo`, in the fiber frame `frame`,
 /// of radius `radius`) to `lights`, one per scene light and, with `bounce`, the head's
-/// reflected light last (and the head's lights below the point to `head_below`).
+/// reflected light last (and where the head point below lies in the head map to `head_below`).
 #[inline]
 fn light_hair_point(
     p: &Prepared,
@@ -545,7 +545,7 @@ fn light_hair_point(
     radius: f32,
     bounce: bool,
     lights: &mut Vec<LightAt>,
-    head_below: &mut Vec<HeadLight>,
+    head_below: &mut Vec<HeadTap>,
 ) {
     for (l, dom) in p.scene.lights.iter().zip(p.doms) {
         lights.push(light_at(p, l, dom, pos, (frame, wo), radius));
@@ -640,9 +640,8 @@ fn bounce_light(
     pos: Vec3,
     frame: &[Vec3; 3],
     lights: &mut Vec<LightAt>,
-    bounce: &mut Vec<HeadLight>,
+    bounce: &mut Vec<HeadTap>,
 ) {
-    let nl = p.scene.lights.len();
     let d = pos - e.center;
     let q = (d / e.radii).length();
     if q.is_nan() || q <= 1.0 || q.is_infinite() {
@@ -652,19 +651,11 @@ fn bounce_light(
             irradiance: Rgb::ZERO,
             n: 0.0,
         });
-        bounce.extend(std::iter::repeat_n(
-            HeadLight {
-                radiance: Rgb::ZERO,
-                n: 0.0,
-            },
-            nl,
-        ));
+        bounce.push(HeadTap::default());
         return;
     }
-    match p.head_map {
-        Some(map) => map.lookup(d, bounce),
-        None => head_lights((p.scene, p.doms), e, e.center + d / q, 1.0, bounce),
-    }
+    // `has_bounce`: a head map comes with the radial maps.
+    bounce.push(p.head_map.map_or(HeadTap::default(), |m| m.tap(d)));
     let n = crate::dom::radial_hair_count(p.radial, e.center, pos);
     lights.push(LightAt {
         wi_fiber: to_frame(frame, -d / d.length()),

@@ -11,6 +11,8 @@ use std::sync::OnceLock;
 use glam::Vec3;
 use tress_shading::Rgb;
 
+use crate::headmap::HeadRadiance;
+
 use crate::ext::{
     CompiledMaterial, ForwardScatter, MaterialScratch, ShadeSample, Shader, ShadingContext,
     SurfaceShadow, TableCache,
@@ -122,6 +124,7 @@ pub(crate) fn shade_points(
     shading: &Shading,
     p: &Prepared,
     tp: &TilePoints,
+    head: Option<&HeadRadiance>,
     cancel: &AtomicBool,
 ) -> Option<TileOut> {
     let nl = p.scene.lights.len();
@@ -153,11 +156,10 @@ pub(crate) fn shade_points(
             let pt = &tp.points[j];
             let here = &tp.lights[j * stride..(j + 1) * stride];
             // The head's radiance below the point, with the material's hair shadow.
-            let head_light = (bounce && shading.head_bounce).then(|| {
+            let head_light = head.filter(|_| bounce).map(|r| {
                 let l = here[nl];
                 LightAt {
-                    irradiance: l.irradiance
-                        * shade_head(&shading.head_shadow, &tp.bounce[j * nl..(j + 1) * nl]),
+                    irradiance: l.irradiance * r.at(tp.bounce[j]),
                     ..l
                 }
             });
@@ -190,6 +192,14 @@ pub(crate) fn shade_head(shadow: &SurfaceShadow, lights: &[HeadLight]) -> Rgb {
         .filter(|l| l.radiance.max_element() > 0.0)
         .map(|l| l.radiance * shadow.transmittance(l.n))
         .sum()
+}
+
+/// The head's radiance over its map for `shading`'s material, when the head's reflected light
+/// lights the hair (with the head map of `p` and multiple scattering): once per shaded view.
+pub(crate) fn head_radiance(shading: &Shading, p: &Prepared) -> Option<HeadRadiance> {
+    p.head_map
+        .filter(|_| has_bounce(p) && shading.head_bounce)
+        .map(|m| m.resolve(&shading.head_shadow))
 }
 
 /// The lobe tables shared by every render of the process (keyed on the lobe shapes, bounded

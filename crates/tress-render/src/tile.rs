@@ -117,9 +117,9 @@ pub(crate) struct TilePoints {
     pub(crate) lights: Vec<LightAt>,
     /// One entry per light for each pixel that shows the head.
     pub(crate) head_lights: Vec<HeadLight>,
-    /// With a head ([`has_bounce`]): per point, one entry per light for the head point below
-    /// it, whose reflected light reaches the point (the last of its `lights`).
-    pub(crate) bounce: Vec<HeadLight>,
+    /// With a head ([`has_bounce`]): per point, where the head point below it lies in the
+    /// view's head map; that point's reflected light reaches it (the last of its `lights`).
+    pub(crate) bounce: Vec<crate::headmap::HeadTap>,
     /// Per point, what lighting it again needs beyond its shading inputs
     /// ([`crate::raster::relight_tile`]).
     pub(crate) relight: Vec<RelightPoint>,
@@ -135,10 +135,10 @@ pub(crate) struct RelightPoint {
     pub(crate) radius: f32,
 }
 
-/// Whether the hair is lit by the light the head reflects: a head, and the maps that count
-/// the hairs between it and each point.
+/// Whether the hair is lit by the light the head reflects: a head, the maps that count the
+/// hairs between it and each point, and its lights tabulated.
 pub(crate) fn has_bounce(p: &Prepared) -> bool {
-    p.scene.head.is_some() && p.radial.len() == 6
+    p.scene.head.is_some() && p.radial.len() == 6 && p.head_map.is_some()
 }
 
 /// Entries of `TilePoints::lights` per point: the lights, and the head's reflected light.
@@ -162,7 +162,8 @@ impl TilePoints {
             + self.ends.len() * 4
             + self.points.len() * std::mem::size_of::<ShadePoint>()
             + self.lights.len() * std::mem::size_of::<LightAt>()
-            + (self.head_lights.len() + self.bounce.len()) * std::mem::size_of::<HeadLight>()
+            + self.head_lights.len() * std::mem::size_of::<HeadLight>()
+            + self.bounce.len() * std::mem::size_of::<crate::headmap::HeadTap>()
             + self.relight.len() * std::mem::size_of::<RelightPoint>()
             + self.head_points.len() * std::mem::size_of::<(Vec3, f32)>()
     }

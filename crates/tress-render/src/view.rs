@@ -320,6 +320,7 @@ pub(crate) fn render_view(
     let nrender = order.len().max(1);
 
     let pattern = sample_pattern(samples);
+    let head = crate::shade::head_radiance(shading, p);
     let done = AtomicUsize::new(0);
     let rendered: Vec<Option<(TileOut, Option<TilePoints>)>> = order
         .par_iter()
@@ -334,7 +335,7 @@ pub(crate) fn render_view(
             let tw = tile.min(w - x0);
             let th = tile.min(h - y0);
             let points = render_tile(p, &view, &bins, t, (x0, y0, tw, th), &pattern, q, cancel)?;
-            let out = shade_points(shading, p, &points, cancel)?;
+            let out = shade_points(shading, p, &points, head.as_ref(), cancel)?;
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(
                 progress_span.0 + (progress_span.1 - progress_span.0) * d as f32 / nrender as f32,
@@ -408,6 +409,7 @@ pub(crate) fn shade_view(
 ) -> Result<Aovs, RenderError> {
     let mut ph = crate::timing::Phases::start();
     let view = View::new(p.scene, v.width, v.height);
+    let head = crate::shade::head_radiance(shading, p);
     // Most points first, so the last tile to finish is a small one.
     let mut order: Vec<(usize, &mut TilePoints)> = v.tiles.iter_mut().enumerate().collect();
     order.sort_by_key(|(_, tp)| std::cmp::Reverse(tp.points.len()));
@@ -418,7 +420,7 @@ pub(crate) fn shade_view(
             if relight && !crate::raster::relight_tile(p, &view, tp, cancel) {
                 return (t, None);
             }
-            (t, shade_points(shading, p, tp, cancel))
+            (t, shade_points(shading, p, tp, head.as_ref(), cancel))
         })
         .collect();
     if cancel.load(Ordering::Relaxed) {
