@@ -73,12 +73,16 @@ impl HeadMap {
     /// The head's radiance per texel with `shadow`, the material's hair shadow: `Σ_l L_l T(n_l)`
     /// (what the shading of one hair point did per light, done once per texel and material).
     pub(crate) fn resolve(&self, shadow: &SurfaceShadow) -> HeadRadiance {
-        let texels = self
-            .texels
-            .par_chunks(self.lights.max(1))
-            .with_min_len(256)
-            .map(|lights| crate::shade::shade_head(shadow, lights))
-            .collect();
+        let texels = if self.lights == 0 {
+            // A scene without lights: a dark head (and no texel entries to sum).
+            vec![Rgb::ZERO; self.width * self.height]
+        } else {
+            self.texels
+                .par_chunks(self.lights)
+                .with_min_len(256)
+                .map(|lights| crate::shade::shade_head(shadow, lights))
+                .collect()
+        };
         HeadRadiance {
             width: self.width,
             height: self.height,

@@ -691,6 +691,29 @@ fn preview_session_reshades_kept_views_and_rasterizes_a_new_camera_again() {
 }
 
 #[test]
+fn a_head_without_lights_renders_dark() {
+    // No light: the head reflects nothing onto the hair (its table of lights is empty), in
+    // the final render and in the preview (the fuzzer's scene with a head and no lights).
+    let (hair, s, settings) = preview_fixture();
+    let mut dark = s.clone();
+    dark.lights.clear();
+    let m = example("brunette.json");
+    let unlit = |a: &Aovs| {
+        [&a.r, &a.tt, &a.trt, &a.glint, &a.back, &a.forward, &a.head]
+            .iter()
+            .all(|layer| layer.iter().all(|c| c.max_element() == 0.0))
+    };
+    let a = render_with(&dark, &hair, &m, 64, 1, 2);
+    assert!(unlit(&a), "every lobe and the head are black");
+    assert!(
+        a.alpha.iter().any(|&x| x > 0.5),
+        "the hair still covers the image"
+    );
+    let levels = preview_images(None, &dark, &hair, &m, &settings);
+    assert!(levels.iter().all(unlit));
+}
+
+#[test]
 fn a_light_change_relights_the_kept_views_bit_for_bit() {
     // The head's reflected light (multiple scattering on) and a light count that changes:
     // every light entry of the kept points, their head light and the head's pixels are
