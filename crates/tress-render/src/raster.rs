@@ -551,7 +551,9 @@ fn light_hair_point(
         lights.push(light_at(p, l, dom, pos, (frame, wo), radius));
     }
     if let (true, Some(e)) = (bounce, &p.scene.head) {
-        bounce_light(p, e, pos, frame, lights, head_below);
+        let (light, below) = bounce_light(p, e, pos, frame);
+        lights.push(light);
+        head_below.push(below);
     }
 }
 
@@ -597,11 +599,11 @@ pub(crate) fn relight_tile(
     }
     let mut head_below = Vec::new();
     if let (true, Some(e)) = (bounce, &p.scene.head) {
-        let mut one = Vec::with_capacity(1);
+        head_below.reserve(tp.points.len());
         for (j, (pt, (frame, _))) in tp.points.iter().zip(&frames).enumerate() {
-            one.clear();
-            bounce_light(p, e, pt.ctx.position, frame, &mut one, &mut head_below);
-            lights[j * nl + nl - 1] = one[0];
+            let (light, below) = bounce_light(p, e, pt.ctx.position, frame);
+            lights[j * nl + nl - 1] = light;
+            head_below.push(below);
         }
     }
     let mut head_at = Vec::with_capacity(tp.head_points.len());
@@ -624,9 +626,9 @@ pub(crate) fn relight_tile(
 }
 
 /// The light the head reflects onto the hair point at `pos`: one more light, from the head's
-/// center, appended to `tp.lights`, and the head's lights at the point below (where the line
-/// from the center meets the head) to `tp.bounce`, which the material's hair shadow turns
-/// into the head's radiance there when the tile is shaded.
+/// center, and where the head point below it (where the line from the center meets the head)
+/// lies in the view's head map, whose radiance for the material is read when the tile is
+/// shaded.
 ///
 /// The head is a diffuse surface of albedo ρ (`head.color`). Its radiance at the point below,
 /// `L = ρ/π Σ_l E_l cos θ_l T_l` (each light shadowed by the hair over it, as the head's own
@@ -634,34 +636,27 @@ pub(crate) fn relight_tile(
 /// the irradiance it gives is `π L (r_head / r)²`, with r the distance from the center (the
 /// head's radius along that line over the point's). That light reaches the point through the
 /// hairs between, counted along the line from the center by the radial maps.
-fn bounce_light(
-    p: &Prepared,
-    e: &Ellipsoid,
-    pos: Vec3,
-    frame: &[Vec3; 3],
-    lights: &mut Vec<LightAt>,
-    bounce: &mut Vec<HeadTap>,
-) {
+fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3]) -> (LightAt, HeadTap) {
     let d = pos - e.center;
     let q = (d / e.radii).length();
     if q.is_nan() || q <= 1.0 || q.is_infinite() {
         // Inside the head (or at its center): no line out to the point.
-        lights.push(LightAt {
+        let dark = LightAt {
             wi_fiber: Vec3::X,
             irradiance: Rgb::ZERO,
             n: 0.0,
-        });
-        bounce.push(HeadTap::default());
-        return;
+        };
+        return (dark, HeadTap::default());
     }
     // `has_bounce`: a head map comes with the radial maps.
-    bounce.push(p.head_map.map_or(HeadTap::default(), |m| m.tap(d)));
+    let below = p.head_map.map_or(HeadTap::default(), |m| m.tap(d));
     let n = crate::dom::radial_hair_count(p.radial, e.center, pos);
-    lights.push(LightAt {
+    let light = LightAt {
         wi_fiber: to_frame(frame, -d / d.length()),
         irradiance: Rgb::splat(std::f32::consts::PI / (q * q)),
         n,
-    });
+    };
+    (light, below)
 }
 
 /// Inserts a fragment into a pixel's depth-sorted list of K, merging the overflow (always the
