@@ -8,7 +8,7 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use tress_shading::num::fast_floor;
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use rayon::prelude::*;
 
 use crate::geom::{strand_drawn, Hair};
@@ -192,8 +192,8 @@ pub(crate) struct DeepOpacityMap {
     layers: usize,
     /// Depth where each texel's first layer starts (∞ where no hair is near).
     z0: Vec<f32>,
-    /// Depth extent covered by the layers.
-    extent: f32,
+    /// Layer coordinate per square root of depth behind a texel's start ([`layer_scale`]).
+    layer_scale: f32,
     /// Cumulative hair count up to and including each layer, `[texel][layer]`, from
     /// `cumulative_start` on: a lookup reads one texel's layers, which start on a cache line
     /// (16 layers are one line), so each of the four texels of a lookup costs one memory
@@ -334,6 +334,7 @@ impl DeepOpacityMap {
         // Fixed-point counts in private per-worker maps, merged by (wrapping) integer addition:
         // exact and associative, so the map does not depend on the thread count.
         let lf = layers as f32;
+        let layer_scale = layer_scale(layers, extent);
         let acc = per_worker(nchunks, texels * layers, 0u32, cancel, |c, acc| {
             for s in (c * chunk..((c + 1) * chunk).min(nseg)).filter(|&s| drawn(s)) {
                 walk_segment(hair, s, &view, &projected, 2.0, |uv, z, area| {
@@ -346,10 +347,11 @@ impl DeepOpacityMap {
                         let t0 = y as usize * res + x as usize;
                         let texel = [t0, t0 + 1, t0 + res, t0 + res + 1];
                         let zs = texel.map(|t| z0[t]);
+                        let q = layer_positions(z, zs, layer_scale);
                         let mut layer = [0u32; 4];
                         let mut value = [0u32; 4];
                         for i in 0..4 {
-                            layer[i] = layer_index(layer_position((z - zs[i]) / extent, lf), lf);
+                            layer[i] = layer_index(q[i], lf);
                             value[i] = (area * weights[i] * FIXED).round() as u32;
                         }
                         for i in 0..4 {
@@ -368,7 +370,7 @@ impl DeepOpacityMap {
                             }
                             let t = y as usize * res + x as usize;
                             let zs = z0[t];
-                            let k = layer_index(layer_position((z - zs) / extent, lf), lf);
+                            let k = layer_index(layer_position(z - zs, layer_scale), lf);
                             let v = (area * weights[i] * FIXED).round() as u32;
                             if zs.is_finite() && v > 0 {
                                 let a = &mut acc[t * layers + k as usize];
@@ -410,7 +412,7 @@ impl DeepOpacityMap {
             res,
             layers,
             z0,
-            extent,
+            layer_scale,
             cumulative,
             cumulative_start,
         })
@@ -445,10 +447,7 @@ impl DeepOpacityMap {
             let t0 = y as usize * res + x as usize;
             let texel = [t0, t0 + 1, t0 + res, t0 + res + 1];
             let zs = texel.map(|t| self.z0[t]);
-            let mut qd = [0.0f32; 4];
-            for i in 0..4 {
-                qd[i] = layer_position((z - zs[i]) / self.extent, lf);
-            }
+            let qd = layer_positions(z, zs, self.layer_scale);
             for i in 0..4 {
                 if weights[i] != 0.0 && zs[i].is_finite() && z > zs[i] {
                     n += weights[i] * below(texel[i], qd[i]);
@@ -467,7 +466,7 @@ impl DeepOpacityMap {
             if !zs.is_finite() || z <= zs {
                 continue;
             }
-            n += w * below(t, layer_position((z - zs) / self.extent, lf));
+            n += w * below(t, layer_position(z - zs, self.layer_scale));
         }
         n
     }
@@ -567,11 +566,26 @@ fn bilinear(uv: Vec2) -> (isize, isize, [f32; 4]) {
     )
 }
 
-/// Layer coordinate of a relative depth x ∈ [0, 1]: layers are quadratically spaced, thin at
-/// the front where the shadow changes fastest.
+/// The layer coordinate per square root of depth of `layers` over `extent` of depth: layers
+/// are quadratically spaced, thin at the front where the shadow changes fastest (depth
+/// `extent · (q / layers)²` is layer coordinate q).
 #[inline]
-fn layer_position(x: f32, layers: f32) -> f32 {
-    x.max(0.0).sqrt() * layers
+fn layer_scale(layers: usize, extent: f32) -> f32 {
+    layers as f32 / extent.sqrt()
+}
+
+/// Layer coordinate of a depth `dz` behind a texel's start (0 in front of it).
+#[inline]
+fn layer_position(dz: f32, layer_scale: f32) -> f32 {
+    dz.max(0.0).sqrt() * layer_scale
+}
+
+/// [`layer_position`] of depth `z` behind the four starts `zs` at once (one four-wide square
+/// root; the same value per lane as the scalar function).
+#[inline]
+fn layer_positions(z: f32, zs: [f32; 4], layer_scale: f32) -> [f32; 4] {
+    let dz = (Vec4::splat(z) - Vec4::from_array(zs)).max(Vec4::ZERO);
+    (dz.sqrt() * layer_scale).to_array()
 }
 
 /// The layer a (non-negative) layer coordinate falls in, the last one for everything beyond.

@@ -54,7 +54,7 @@ pub fn bench_environment(camera_dir: Vec3) -> Environment {
 }
 
 /// The workload lit by the bench environment alone.
-fn with_environment(p: &Prepared) -> crate::Scene {
+pub fn with_environment(p: &Prepared) -> crate::Scene {
     let mut s = p.scene.clone();
     let to_cam = (s.camera.eye - s.camera.target).normalize();
     s.lights.clear();
@@ -65,7 +65,7 @@ fn with_environment(p: &Prepared) -> crate::Scene {
 /// Wall times of a preview session's first image, first full-size image and last image after
 /// the lights changed (the session warm: same strands, material and camera), medians of
 /// `repeats`; `light_ladder` as [`PreviewSession::set_light_ladder`].
-fn preview_after_light_change(
+pub fn preview_after_light_change(
     p: &Prepared,
     scene: &crate::Scene,
     repeats: usize,

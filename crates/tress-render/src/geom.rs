@@ -173,8 +173,16 @@ pub(crate) fn head_visibility(e: &Ellipsoid, p: Vec3, wi: Vec3, dist: f32) -> f3
     if t <= 0.0 || t >= dist {
         return 1.0;
     }
-    let m = (o + d * t).length();
-    crate::scene::smoothstep(0.97, 1.03, m)
+    // Far outside or deep inside the smoothstep's band its value is exactly 1 or 0: no
+    // square root or division (1.07 > 1.03², 0.94 < 0.97², so the bounds keep every result).
+    let m2 = (o + d * t).length_squared();
+    if m2 >= 1.07 {
+        return 1.0;
+    }
+    if m2 <= 0.94 {
+        return 0.0;
+    }
+    crate::scene::smoothstep(0.97, 1.03, m2.sqrt())
 }
 
 /// Whether `strand` is among the one in `stride` that a coarse preview level and its shadow

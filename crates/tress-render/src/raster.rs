@@ -16,7 +16,7 @@ use tress_shading::Rgb;
 use crate::ext::{Ellipsoid, ShadingContext};
 use crate::geom::{head_visibility, ray_ellipsoid};
 use crate::headmap::{head_lights, HeadTap};
-use crate::scene::Scene;
+use crate::scene::{Incident, LightKind, Scene};
 
 /// Segment id marking the head occluder's fragment.
 pub(crate) const HEAD: u32 = u32::MAX;
@@ -507,17 +507,16 @@ pub(crate) fn gather_tile(
 }
 
 /// What reaches the hair point `pos` (seen along `wo`, in the fiber frame `frame`, of radius
-/// `radius`) from light `l` whose shadow map is `dom`.
+/// `radius`) from a light whose shadow map is `dom` and whose light there is `inc`.
 #[inline]
 fn light_at(
     p: &Prepared,
-    l: &crate::scene::Light,
+    inc: Incident,
     dom: &crate::dom::DeepOpacityMap,
     pos: Vec3,
     (frame, wo): (&[Vec3; 3], Vec3),
     radius: f32,
 ) -> LightAt {
-    let inc = l.incident(pos);
     let vis = match &p.scene.head {
         Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
         None => 1.0,
@@ -548,7 +547,7 @@ fn light_hair_point(
     head_below: &mut Vec<HeadTap>,
 ) {
     for (l, dom) in p.scene.lights.iter().zip(p.doms) {
-        lights.push(light_at(p, l, dom, pos, (frame, wo), radius));
+        lights.push(light_at(p, l.incident(pos), dom, pos, (frame, wo), radius));
     }
     if let (true, Some(e)) = (bounce, &p.scene.head) {
         let (light, below) = bounce_light(p, e, pos, frame);
@@ -556,6 +555,10 @@ fn light_hair_point(
         head_below.push(below);
     }
 }
+
+/// Points lit together by [`relight_tile`]: their light entries (28 bytes × lights each) fit
+/// in the first-level caches.
+const RELIGHT_BLOCK: usize = 128;
 
 /// Lights a tile's kept shading inputs again with the lights and shadow maps of `p` (a light
 /// change: the same strands, head and camera, so the same fragments, points and weights):
@@ -570,40 +573,61 @@ pub(crate) fn relight_tile(
 ) -> bool {
     let nl = lights_per_point(p);
     let bounce = has_bounce(p);
-    let frames: Vec<([Vec3; 3], Vec3)> = tp
-        .points
-        .iter()
-        .zip(&tp.relight)
-        .map(|(pt, rp)| {
-            let wo = (view.eye - pt.ctx.position).normalize_or(-view.fwd);
-            (fiber_frame(rp.tangent, wo), wo)
-        })
-        .collect();
+    let n = tp.points.len();
     let empty = LightAt {
         wi_fiber: Vec3::X,
         irradiance: Rgb::ZERO,
         n: 0.0,
     };
-    let mut lights = vec![empty; tp.points.len() * nl];
-    // Light by light (each map's texels stay in cache over the tile's points), each entry
-    // exactly what `gather_tile` computes for it.
-    for (k, (l, dom)) in p.scene.lights.iter().zip(p.doms).enumerate() {
+    // A directional light arrives alike at every point.
+    let fixed: Vec<Option<Incident>> = p
+        .scene
+        .lights
+        .iter()
+        .map(|l| matches!(l.kind, LightKind::Directional { .. }).then(|| l.incident(Vec3::ZERO)))
+        .collect();
+    let mut lights = Vec::with_capacity(n * nl);
+    let mut head_below = Vec::with_capacity(if bounce { n } else { 0 });
+    let mut frames = Vec::with_capacity(RELIGHT_BLOCK);
+    // Block by block of points (their light entries stay in cache), within a block light by
+    // light (each map's texels stay in cache over the block's points); each entry exactly
+    // what `gather_tile` computes for it.
+    for start in (0..n).step_by(RELIGHT_BLOCK) {
         if cancel.load(Ordering::Relaxed) {
             return false;
         }
-        for (j, ((pt, rp), (frame, wo))) in
-            tp.points.iter().zip(&tp.relight).zip(&frames).enumerate()
-        {
-            lights[j * nl + k] = light_at(p, l, dom, pt.ctx.position, (frame, *wo), rp.radius);
+        let block = start..(start + RELIGHT_BLOCK).min(n);
+        frames.clear();
+        frames.extend(
+            tp.points[block.clone()]
+                .iter()
+                .zip(&tp.relight[block.clone()])
+                .map(|(pt, rp)| {
+                    let wo = (view.eye - pt.ctx.position).normalize_or(-view.fwd);
+                    (fiber_frame(rp.tangent, wo), wo)
+                }),
+        );
+        let base = lights.len();
+        lights.resize(base + block.len() * nl, empty);
+        let out = &mut lights[base..];
+        for (k, ((l, dom), fixed)) in p.scene.lights.iter().zip(p.doms).zip(&fixed).enumerate() {
+            for (j, ((pt, rp), (frame, wo))) in tp.points[block.clone()]
+                .iter()
+                .zip(&tp.relight[block.clone()])
+                .zip(&frames)
+                .enumerate()
+            {
+                let pos = pt.ctx.position;
+                let inc = fixed.unwrap_or_else(|| l.incident(pos));
+                out[j * nl + k] = light_at(p, inc, dom, pos, (frame, *wo), rp.radius);
+            }
         }
-    }
-    let mut head_below = Vec::new();
-    if let (true, Some(e)) = (bounce, &p.scene.head) {
-        head_below.reserve(tp.points.len());
-        for (j, (pt, (frame, _))) in tp.points.iter().zip(&frames).enumerate() {
-            let (light, below) = bounce_light(p, e, pt.ctx.position, frame);
-            lights[j * nl + nl - 1] = light;
-            head_below.push(below);
+        if let (true, Some(e)) = (bounce, &p.scene.head) {
+            for (j, (pt, (frame, _))) in tp.points[block.clone()].iter().zip(&frames).enumerate() {
+                let (light, below) = bounce_light(p, e, pt.ctx.position, frame);
+                out[j * nl + nl - 1] = light;
+                head_below.push(below);
+            }
         }
     }
     let mut head_at = Vec::with_capacity(tp.head_points.len());

@@ -76,30 +76,32 @@ pub(crate) fn build_doms(
     let mut doms = Vec::with_capacity(scene.lights.len());
     let environment_from = scene.lights.len() - scene.environment.as_ref().map_or(0, |e| e.sampled);
     for (i, l) in scene.lights.iter().enumerate() {
-        let res = if i >= environment_from {
-            environment_dom_res(q.dom_res)
+        let (res, stride) = if i >= environment_from {
+            (
+                environment_dom_res(q.dom_res),
+                strand_stride * ENVIRONMENT_STRAND_STRIDE,
+            )
         } else {
-            q.dom_res
+            (q.dom_res, strand_stride)
         };
         if cancel.load(Ordering::Relaxed) {
             return Err(RenderError::Cancelled);
         }
         doms.push(
-            DeepOpacityMap::build(
-                l,
-                hair,
-                center,
-                radius,
-                (res, q.dom_layers),
-                strand_stride,
-                cancel,
-            )
-            .ok_or(RenderError::Cancelled)?,
+            DeepOpacityMap::build(l, hair, center, radius, (res, q.dom_layers), stride, cancel)
+                .ok_or(RenderError::Cancelled)?,
         );
         ph.mark("shadow map");
     }
     Ok(doms)
 }
+
+/// A light standing in for part of an environment splats one strand in this many into its
+/// map (counted that many times): its soft shadow is a mean over the many strands of a texel
+/// (about 40 segments per texel at 256², 10k strands), which half of them estimate within
+/// the map's own blur, and splatting was a third of a preview's time after a light change.
+/// At 384² the studio and sky scenes move by 0.19 and 0.32 of 255 on average.
+pub(crate) const ENVIRONMENT_STRAND_STRIDE: u32 = 2;
 
 /// The shadow map resolution of a light standing in for part of an environment, for maps of
 /// `dom_res` otherwise: half (at least 48 texels, at most `dom_res`). Such a light is a whole
