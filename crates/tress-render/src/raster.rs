@@ -173,6 +173,10 @@ pub(crate) struct HeadHit {
     pub(crate) pos: Vec3,
     /// Depth beyond which everything is hidden (∞ unless the head covers the whole pixel).
     pub(crate) cull: f32,
+    /// Its fragment (mean depth, coverage), kept apart from the pixel's K hair fragments:
+    /// behind dense hair the head would be the farthest and merged into the remainder,
+    /// which is shaded as its nearest hair, so the head never showed through.
+    pub(crate) frag: Frag,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -225,13 +229,7 @@ pub(crate) fn render_tile(
                         } else {
                             f32::INFINITY
                         },
-                    });
-                    insert(
-                        &mut frags[i * k..(i + 1) * k],
-                        &mut count[i],
-                        &mut rem_trans[i],
-                        &mut rem_rep[i],
-                        Frag {
+                        frag: Frag {
                             depth: depth / hh,
                             cov,
                             seg: HEAD,
@@ -239,7 +237,7 @@ pub(crate) fn render_tile(
                             h: 0.0,
                             h_half: 0.0,
                         },
-                    );
+                    });
                 }
             }
         }
@@ -434,10 +432,14 @@ pub(crate) fn gather_tile(
             return None;
         }
         let n = count[i] as usize;
-        if n > 0 {
+        let head = heads[i].map(|hh| hh.frag);
+        if n > 0 || head.is_some() {
             let list = &frags[i * k..i * k + n];
             let mut out = PixelBase {
-                depth: list[0].depth,
+                depth: list
+                    .first()
+                    .map_or(f32::INFINITY, |f| f.depth)
+                    .min(head.map_or(f32::INFINITY, |h| h.depth)),
                 ..Default::default()
             };
             let mut trans = 1.0f32;
@@ -446,7 +448,18 @@ pub(crate) fn gather_tile(
                 f.cov = 1.0 - rem_trans[i];
                 f
             });
-            for f in list.iter().chain(rem.iter()) {
+            // Front to back: the kept hairs in front of the head, the head, the hairs behind
+            // it (at a partly covered pixel) and the remainder, or with the head behind every
+            // kept hair (the usual case), the kept hairs, the remainder, then the head.
+            let split = head.map_or(n, |h| list.partition_point(|f| f.depth <= h.depth));
+            let head_first = split < n;
+            let ordered = list[..split]
+                .iter()
+                .chain(head.iter().filter(|_| head_first))
+                .chain(&list[split..])
+                .chain(rem.iter())
+                .chain(head.iter().filter(|_| !head_first));
+            for f in ordered {
                 if trans < OPAQUE {
                     break;
                 }

@@ -868,3 +868,75 @@ fn a_band_is_bit_for_bit_those_rows_of_the_whole_image() {
     assert_eq!(band_rows(10, 4, 3), None);
     assert!(render_band(&s, &hair, &m, &settings, (5, 71), &|_| {}, &cancel).is_err());
 }
+
+#[test]
+fn the_head_shows_through_more_hair_layers_than_a_pixel_keeps() {
+    // Forty sheets of thin vertical strands between the camera and the head, out of the
+    // light's way: every central pixel holds more hair fragments than the 16 it keeps, and
+    // the head behind shows through the gaps by the hair's transmittance, 1 − alpha of the
+    // hair alone. (It was merged into the remainder and shaded as a hair: zero.)
+    let head = Ellipsoid {
+        center: Vec3::ZERO,
+        radii: Vec3::splat(1.0),
+    };
+    let (mut points, mut offsets) = (Vec::new(), vec![0u32]);
+    for sheet in 0..40 {
+        let z = 3.0 + 0.0125 * sheet as f32;
+        let shift = 0.05 * ((sheet as f32 * 0.618_034) % 1.0);
+        for j in 0..61 {
+            let x = -1.5 + 0.05 * j as f32 + shift;
+            points.extend([Vec3::new(x, 1.5, z), Vec3::new(x, -1.5, z)]);
+            offsets.push(points.len() as u32);
+        }
+    }
+    let hair = StrandSet {
+        radii: vec![0.001; points.len()],
+        colors: None,
+        root_uv: vec![glam::Vec2::ZERO; offsets.len() - 1],
+        points,
+        offsets,
+    };
+    hair.validate().unwrap();
+    let scene = |head: Option<Ellipsoid>| Scene {
+        camera: Camera {
+            eye: Vec3::new(0.0, 0.0, 10.0),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 12.0,
+        },
+        lights: vec![Light {
+            // From the side and in front: its rays from the head pass beside the sheets.
+            kind: LightKind::Directional {
+                direction: Vec3::new(1.0, 0.0, 0.5).normalize(),
+            },
+            color: Vec3::ONE,
+            intensity: 2.0,
+        }],
+        background: tress_shading::Rgb::ZERO,
+        head,
+        head_color: DEFAULT_HEAD_COLOR,
+        environment: None,
+    };
+    let m = example("brunette.json");
+    let bare = render_with(&scene(Some(head)), &StrandSet::default(), &m, 64, 4, 2);
+    let hair_only = render_with(&scene(None), &hair, &m, 64, 4, 2);
+    let both = render_with(&scene(Some(head)), &hair, &m, 64, 4, 2);
+    let (mut n, mut sum_ratio) = (0, 0.0f32);
+    for y in 24..40 {
+        for x in 24..40 {
+            let i = y * 64 + x;
+            let expected = bare.head[i] * (1.0 - hair_only.alpha[i]);
+            assert!(hair_only.alpha[i] > 0.5, "dense hair at {x},{y}");
+            if expected.max_element() > 1e-4 {
+                sum_ratio += lum(both.head[i]) / lum(expected);
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 100, "the head is lit behind the sheets ({n} pixels)");
+    let mean = sum_ratio / n as f32;
+    assert!(
+        (mean - 1.0).abs() < 0.05,
+        "the head shows through by the hair's transmittance: {mean:.3} of it"
+    );
+}
