@@ -535,7 +535,9 @@ fn light_at(
         None => 1.0,
     };
     let n = if vis > 0.0 {
-        dom.hair_count(pos + inc.wi * shared_corridor(radius, inc.wi, wo))
+        dom.hair_count(
+            pos + inc.wi * shared_corridor(radius, to_frame(frame, inc.wi), to_frame(frame, wo)),
+        )
     } else {
         0.0
     };
@@ -739,15 +741,20 @@ pub(crate) const OPAQUE: f32 = 1e-4;
 
 /// How far toward the light (scene units) the hairs in front of a visible point start: the
 /// camera ray that reached the point crossed no hair, and the ray to the light runs within a
-/// hair's width of it for `2r / sin α` (α the angle between them), so no hair stands there
-/// either. A deep opacity map knows nothing of the camera and counts hairs in that corridor,
-/// which shadowed the front of dense hair (shadow hiding, the opposition effect: 0.65 of the
-/// path tracer's direct light on a slab 40 hairs deep, 0.89 with the corridor). Capped at 100
-/// radii, where light and view nearly coincide.
+/// hair's width of it for a while, so no hair stands there either. A deep opacity map knows
+/// nothing of the camera and counts hairs in that corridor, which shadowed the front of dense
+/// hair (shadow hiding, the opposition effect). `wi`, `wo` are in the fiber frame (x along
+/// the hair). The neighbours that could stand in the corridor run along the shading hair (the
+/// layered model's own assumption), so the rays part across them at the angle α between
+/// their projections on the fiber's normal plane: the corridor there is `2r / sin α`, which the
+/// ray to the light covers over `2r / (sin α · |wi⊥|)` of its length. Capped at 100 radii,
+/// where light and view nearly coincide.
 #[inline]
 pub(crate) fn shared_corridor(radius: f32, wi: Vec3, wo: Vec3) -> f32 {
-    let sin = wi.cross(wo).length();
-    (2.0 * radius / sin.max(0.02)).min(100.0 * radius)
+    let (a, b) = (Vec2::new(wi.y, wi.z), Vec2::new(wo.y, wo.z));
+    let (la, lb) = (a.length(), b.length());
+    let sin = a.perp_dot(b).abs() / (la * lb).max(1e-12);
+    (2.0 * radius / (sin.max(0.02) * la.max(0.02))).min(100.0 * radius)
 }
 
 /// The fiber frame of a hair point seen from `wo`: x along the tangent, z the view
