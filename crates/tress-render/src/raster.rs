@@ -480,11 +480,12 @@ pub(crate) fn gather_tile(
                     let (pos, tan, strand, t, uv) = p.hair.point_on(f.seg as usize, f.u);
                     let wo = (view.eye - pos).normalize_or(-view.fwd);
                     let frame = fiber_frame(tan, wo);
+                    let wo_fiber = to_frame(&frame, wo);
                     let radius = p.hair.radius_on(f.seg as usize, f.u);
                     light_hair_point(
                         p,
                         pos,
-                        (&frame, wo),
+                        (&frame, wo_fiber),
                         radius,
                         bounce,
                         &mut tp.lights,
@@ -502,7 +503,7 @@ pub(crate) fn gather_tile(
                             position: pos,
                             color: p.hair.color_on(f.seg as usize, f.u),
                         },
-                        wo_fiber: to_frame(&frame, wo),
+                        wo_fiber,
                         h: f.h,
                         h_half: f.h_half,
                         weight,
@@ -519,50 +520,57 @@ pub(crate) fn gather_tile(
     Some(tp)
 }
 
-/// What reaches the hair point `pos` (seen along `wo`, in the fiber frame `frame`, of radius
-/// `radius`) from a light whose shadow map is `dom` and whose light there is `inc`.
+/// What reaches the hair point `pos` (in the fiber frame `frame`, seen along `wo_fiber` in
+/// that frame, of radius `radius`) from a light whose shadow map is `dom` and whose light
+/// there is `inc`.
 #[inline]
 fn light_at(
     p: &Prepared,
     inc: Incident,
     dom: &crate::dom::DeepOpacityMap,
     pos: Vec3,
-    (frame, wo): (&[Vec3; 3], Vec3),
+    (frame, wo_fiber): (&[Vec3; 3], Vec3),
     radius: f32,
 ) -> LightAt {
     let vis = match &p.scene.head {
         Some(e) => head_visibility(e, pos, inc.wi, inc.dist),
         None => 1.0,
     };
+    let wi_fiber = to_frame(frame, inc.wi);
     let n = if vis > 0.0 {
-        dom.hair_count(
-            pos + inc.wi * shared_corridor(radius, to_frame(frame, inc.wi), to_frame(frame, wo)),
-        )
+        dom.hair_count(pos + inc.wi * shared_corridor(radius, wi_fiber, wo_fiber))
     } else {
         0.0
     };
     LightAt {
-        wi_fiber: to_frame(frame, inc.wi),
+        wi_fiber,
         irradiance: inc.irradiance * vis,
         n,
     }
 }
 
-/// Appends the lights at the hair point `pos` (seen along `wo`, in the fiber frame `frame`,
-/// of radius `radius`) to `lights`, one per scene light and, with `bounce`, the head's
+/// Appends the lights at the hair point `pos` (in the fiber frame `frame`, seen along
+/// `wo_fiber` in that frame, of radius `radius`) to `lights`, one per scene light and, with `bounce`, the head's
 /// reflected light last (and where the head point below lies in the head map to `head_below`).
 #[inline]
 fn light_hair_point(
     p: &Prepared,
     pos: Vec3,
-    (frame, wo): (&[Vec3; 3], Vec3),
+    (frame, wo_fiber): (&[Vec3; 3], Vec3),
     radius: f32,
     bounce: bool,
     lights: &mut Vec<LightAt>,
     head_below: &mut Vec<HeadTap>,
 ) {
     for (l, dom) in p.scene.lights.iter().zip(p.doms) {
-        lights.push(light_at(p, l.incident(pos), dom, pos, (frame, wo), radius));
+        lights.push(light_at(
+            p,
+            l.incident(pos),
+            dom,
+            pos,
+            (frame, wo_fiber),
+            radius,
+        ));
     }
     if let (true, Some(e)) = (bounce, &p.scene.head) {
         let (light, below) = bounce_light(p, e, pos, frame);
@@ -589,11 +597,6 @@ pub(crate) fn relight_tile(
     let nl = lights_per_point(p);
     let bounce = has_bounce(p);
     let n = tp.points.len();
-    let empty = LightAt {
-        wi_fiber: Vec3::X,
-        irradiance: Rgb::ZERO,
-        n: 0.0,
-    };
     // A directional light arrives alike at every point.
     let fixed: Vec<Option<Incident>> = p
         .scene
@@ -619,14 +622,14 @@ pub(crate) fn relight_tile(
                 .zip(&tp.relight[block.clone()])
                 .map(|(pt, rp)| {
                     let wo = (view.eye - pt.ctx.position).normalize_or(-view.fwd);
-                    (fiber_frame(rp.tangent, wo), wo)
+                    fiber_frame(rp.tangent, wo)
                 }),
         );
         let base = lights.len();
-        lights.resize(base + block.len() * nl, empty);
+        lights.resize(base + block.len() * nl, LightAt::DARK);
         let out = &mut lights[base..];
         for (k, ((l, dom), fixed)) in p.scene.lights.iter().zip(p.doms).zip(&fixed).enumerate() {
-            for (j, ((pt, rp), (frame, wo))) in tp.points[block.clone()]
+            for (j, ((pt, rp), frame)) in tp.points[block.clone()]
                 .iter()
                 .zip(&tp.relight[block.clone()])
                 .zip(&frames)
@@ -634,11 +637,11 @@ pub(crate) fn relight_tile(
             {
                 let pos = pt.ctx.position;
                 let inc = fixed.unwrap_or_else(|| l.incident(pos));
-                out[j * nl + k] = light_at(p, inc, dom, pos, (frame, *wo), rp.radius);
+                out[j * nl + k] = light_at(p, inc, dom, pos, (frame, pt.wo_fiber), rp.radius);
             }
         }
         if let (true, Some(e)) = (bounce, &p.scene.head) {
-            for (j, (pt, (frame, _))) in tp.points[block.clone()].iter().zip(&frames).enumerate() {
+            for (j, (pt, frame)) in tp.points[block.clone()].iter().zip(&frames).enumerate() {
                 let (light, below) = bounce_light(p, e, pt.ctx.position, frame);
                 out[j * nl + nl - 1] = light;
                 head_below.push(below);
@@ -680,12 +683,7 @@ fn bounce_light(p: &Prepared, e: &Ellipsoid, pos: Vec3, frame: &[Vec3; 3]) -> (L
     let q = (d / e.radii).length();
     if q.is_nan() || q <= 1.0 || q.is_infinite() {
         // Inside the head (or at its center): no line out to the point.
-        let dark = LightAt {
-            wi_fiber: Vec3::X,
-            irradiance: Rgb::ZERO,
-            n: 0.0,
-        };
-        return (dark, HeadTap::default());
+        return (LightAt::DARK, HeadTap::default());
     }
     // `has_bounce`: a head map comes with the radial maps.
     let below = p.head_map.map_or(HeadTap::default(), |m| m.tap(d));

@@ -56,6 +56,15 @@ pub(crate) struct LightAt {
     pub(crate) n: f32,
 }
 
+impl LightAt {
+    /// No light (inside the head, or an entry not made yet).
+    pub(crate) const DARK: LightAt = LightAt {
+        wi_fiber: Vec3::X,
+        irradiance: Rgb::ZERO,
+        n: 0.0,
+    };
+}
+
 /// One pixel's composited values.
 #[derive(Clone, Copy, Default)]
 pub(crate) struct PixelOut {
